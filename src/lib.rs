@@ -1,0 +1,2 @@
+//! quadplan
+pub mod planner;

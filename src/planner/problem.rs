@@ -1,0 +1,476 @@
+//! The planning problem and its transcription into the SQP's [`Nlp`]: which control points are
+//! decision variables, how they are scaled, the sample grid and the constraint rows.
+
+use super::ad::{Dual, Scalar};
+use super::limits::{clearance_row, dynamic_row_kind, dynamic_rows, LimitKind, DYNAMIC_ROWS};
+use super::model::Vehicle;
+use super::obstacles::{Collider, Obstacle};
+use super::spline::SUPPORT;
+use super::sqp::{Nlp, Rows};
+use super::trajectory::{compose, Motion, Path, Segment, MOTION_PINNED};
+
+/// Local AD slots of one sample: 6 path control points × 4 outputs, 6 motion points, the duration.
+const SLOTS: usize = SUPPORT * 4 + SUPPORT + 1;
+type D = Dual<SLOTS>;
+const MOTION_SLOT: usize = SUPPORT * 4;
+const DURATION_SLOT: usize = SLOTS - 1;
+
+/// Scale of the variables in the SQP (physical = scale × scaled): sets the trust-region shape.
+const POSITION_SCALE_M: f64 = 1.0;
+const YAW_SCALE_RAD: f64 = 0.1;
+const MOTION_SCALE: f64 = 0.1;
+
+/// The workspace box for the vehicle centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Workspace {
+    /// Lower corner (m).
+    pub min: [f64; 3],
+    /// Upper corner (m).
+    pub max: [f64; 3],
+}
+
+impl Workspace {
+    /// Whether a point lies inside (with a tolerance).
+    pub fn contains(&self, p: [f64; 3], tol: f64) -> bool {
+        (0..3).all(|c| p[c] >= self.min[c] - tol && p[c] <= self.max[c] + tol)
+    }
+}
+
+/// One rest-to-rest piece to optimise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentSpec {
+    /// Initial (or imposed) path; first and last control points are the segment's end points.
+    pub path: Path,
+    /// Whether each path control point is fixed (start and goal always are).
+    pub pinned: Vec<bool>,
+    /// Whether the path is imposed (no path control point is a variable).
+    pub imposed: bool,
+    /// Whether yaw control points are variables (when not imposed).
+    pub yaw_free: bool,
+    /// Number of free motion-profile control points Nm.
+    pub motion_free: usize,
+}
+
+/// Everything the optimizer needs to know.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// The vehicle and its limits.
+    pub vehicle: Vehicle,
+    /// The workspace box.
+    pub workspace: Workspace,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Radius of the sphere that must stay clear of obstacles (m).
+    pub vehicle_radius_m: f64,
+    /// Fixed altitude for planar scenes: z is not a variable.
+    pub fixed_altitude_m: Option<f64>,
+    /// The segments, flown one after the other (one for a free path).
+    pub segments: Vec<SegmentSpec>,
+    /// Constraint samples per segment on the optimisation grid.
+    pub samples: usize,
+}
+
+/// Where each decision variable lives, and its scale.
+#[derive(Debug, Clone)]
+pub(crate) struct Layout {
+    path_var: Vec<[Option<usize>; 4]>,
+    motion_var: Vec<Option<usize>>,
+    duration_var: usize,
+    scale: Vec<f64>,
+}
+
+/// One segment's transcription.
+pub(crate) struct SegmentNlp<'a> {
+    problem: &'a Problem,
+    colliders: Vec<Collider>,
+    layout: Layout,
+    /// The path and motion whose non-variable entries stay as they are.
+    template: Segment,
+    grid: Vec<f64>,
+    objective: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    linear: Vec<(Vec<(usize, f64)>, f64)>,
+    /// Kind of each row, in row order.
+    kinds: Vec<(LimitKind, usize)>,
+}
+
+impl<'a> SegmentNlp<'a> {
+    /// Builds the transcription of `spec` around the starting segment `start`, with `grid`
+    /// the normalised sample times.
+    pub(crate) fn new(
+        problem: &'a Problem,
+        spec: &SegmentSpec,
+        start: &Segment,
+        grid: Vec<f64>,
+    ) -> Self {
+        let mut scale = Vec::new();
+        let mut lo = Vec::new();
+        let mut hi = Vec::new();
+        let ws = problem.workspace;
+        let vehicle = &problem.vehicle;
+        let n_path = start.path.control().len();
+        let mut path_var = vec![[None; 4]; n_path];
+        if !spec.imposed {
+            for (i, slot) in path_var.iter_mut().enumerate() {
+                if i == 0 || i + 1 == n_path || spec.pinned.get(i).copied().unwrap_or(false) {
+                    continue;
+                }
+                for (c, entry) in slot.iter_mut().enumerate() {
+                    let free = match c {
+                        2 => problem.fixed_altitude_m.is_none(),
+                        3 => spec.yaw_free,
+                        _ => true,
+                    };
+                    if free {
+                        *entry = Some(scale.len());
+                        let (s, l, h) = if c == 3 {
+                            (YAW_SCALE_RAD, -vehicle.yaw_max_rad, vehicle.yaw_max_rad)
+                        } else {
+                            (POSITION_SCALE_M, ws.min[c], ws.max[c])
+                        };
+                        scale.push(s);
+                        lo.push(l / s);
+                        hi.push(h / s);
+                    }
+                }
+            }
+        }
+        let n_motion = start.motion.control().len();
+        let mut motion_var = vec![None; n_motion];
+        for entry in motion_var
+            .iter_mut()
+            .take(n_motion - MOTION_PINNED)
+            .skip(MOTION_PINNED)
+        {
+            *entry = Some(scale.len());
+            scale.push(MOTION_SCALE);
+            lo.push(0.0);
+            hi.push(1.0 / MOTION_SCALE);
+        }
+        let duration_var = scale.len();
+        let duration_scale = start.duration_s.max(0.1);
+        scale.push(duration_scale);
+        lo.push(1e-3 / duration_scale);
+        hi.push(f64::INFINITY);
+        let mut objective = vec![0.0; scale.len()];
+        objective[duration_var] = 1.0;
+        // Monotone motion: c[k] ≤ c[k+1] for consecutive control points, pinned ones included.
+        let mut linear = Vec::new();
+        let motion = start.motion.control();
+        for k in 0..n_motion - 1 {
+            let mut row = Vec::new();
+            let mut rhs = 0.0;
+            match motion_var[k] {
+                Some(v) => row.push((v, MOTION_SCALE)),
+                None => rhs -= motion[k],
+            }
+            match motion_var[k + 1] {
+                Some(v) => row.push((v, -MOTION_SCALE)),
+                None => rhs += motion[k + 1],
+            }
+            if !row.is_empty() {
+                linear.push((row, rhs));
+            }
+        }
+        let colliders = problem.obstacles.iter().map(Obstacle::collider).collect();
+        let mut kinds = Vec::new();
+        for j in 0..grid.len() {
+            for r in 0..DYNAMIC_ROWS {
+                kinds.push((dynamic_row_kind(vehicle, r), j));
+            }
+            for o in 0..problem.obstacles.len() {
+                kinds.push((LimitKind::Clearance { obstacle: o }, j));
+            }
+        }
+        Self {
+            problem,
+            colliders,
+            layout: Layout {
+                path_var,
+                motion_var,
+                duration_var,
+                scale,
+            },
+            template: start.clone(),
+            grid,
+            objective,
+            lo,
+            hi,
+            linear,
+            kinds,
+        }
+    }
+
+    /// The scaled variable vector of a segment.
+    pub(crate) fn pack(&self, segment: &Segment) -> Vec<f64> {
+        let l = &self.layout;
+        let mut x = vec![0.0; l.scale.len()];
+        for (i, vars) in l.path_var.iter().enumerate() {
+            for (c, v) in vars.iter().enumerate() {
+                if let (Some(v), Some(p)) = (v, segment.path.control().get(i)) {
+                    x[*v] = p[c] / l.scale[*v];
+                }
+            }
+        }
+        for (k, v) in l.motion_var.iter().enumerate() {
+            if let (Some(v), Some(m)) = (v, segment.motion.control().get(k)) {
+                x[*v] = m / l.scale[*v];
+            }
+        }
+        x[l.duration_var] = segment.duration_s / l.scale[l.duration_var];
+        x
+    }
+
+    /// The segment described by a scaled variable vector.
+    pub(crate) fn unpack(&self, x: &[f64]) -> Segment {
+        let l = &self.layout;
+        let mut segment = self.template.clone();
+        for (i, vars) in l.path_var.iter().enumerate() {
+            for (c, v) in vars.iter().enumerate() {
+                if let Some(v) = v {
+                    segment.path.control_mut()[i][c] = x[*v] * l.scale[*v];
+                }
+            }
+        }
+        let free: Vec<f64> = l
+            .motion_var
+            .iter()
+            .filter_map(|v| v.map(|v| x[v] * l.scale[v]))
+            .collect();
+        segment.motion.free_mut().copy_from_slice(&free);
+        segment.duration_s = x[l.duration_var] * l.scale[l.duration_var];
+        segment
+    }
+
+    /// What row `i` stands for, and the grid index of its sample.
+    pub(crate) fn row_kind(&self, i: usize) -> Option<(LimitKind, usize)> {
+        self.kinds.get(i).copied()
+    }
+
+    /// Normalised sample times.
+    pub(crate) fn grid(&self) -> &[f64] {
+        &self.grid
+    }
+
+    /// Rows of one sample, appended to `rows`.
+    fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
+        let l = &self.layout;
+        let mut slot_var = [None; SLOTS];
+        // Motion profile with its local variables.
+        let mb = segment.motion.basis().eval(s);
+        let motion_ctrl = segment.motion.control();
+        let mut motion_d: [D; SUPPORT] = [D::cst(0.0); SUPPORT];
+        for (j, md) in motion_d.iter_mut().enumerate() {
+            let idx = mb.first + j;
+            *md = match l.motion_var[idx] {
+                Some(v) => {
+                    slot_var[MOTION_SLOT + j] = Some(v);
+                    D::variable(motion_ctrl[idx], MOTION_SLOT + j)
+                }
+                None => D::cst(motion_ctrl[idx]),
+            };
+        }
+        let motion: [D; 5] = std::array::from_fn(|k| {
+            (0..SUPPORT).fold(D::cst(0.0), |acc, j| acc + motion_d[j] * mb.d[k][j])
+        });
+        // Path at λ(s), with its local variables and its dependence on λ.
+        let lambda = motion[0];
+        let pb = segment.path.basis().eval(lambda.v);
+        let path_ctrl = segment.path.control();
+        let mut ctrl: [[D; 4]; SUPPORT] = [[D::cst(0.0); 4]; SUPPORT];
+        for (j, row) in ctrl.iter_mut().enumerate() {
+            let idx = pb.first + j;
+            for (c, entry) in row.iter_mut().enumerate() {
+                *entry = match l.path_var[idx][c] {
+                    Some(v) => {
+                        slot_var[4 * j + c] = Some(v);
+                        D::variable(path_ctrl[idx][c], 4 * j + c)
+                    }
+                    None => D::cst(path_ctrl[idx][c]),
+                };
+            }
+        }
+        let path: [[D; 4]; 5] = std::array::from_fn(|k| {
+            std::array::from_fn(|c| {
+                let linear = (0..SUPPORT).fold(D::cst(0.0), |acc, j| acc + ctrl[j][c] * pb.d[k][j]);
+                let slope: f64 = (0..SUPPORT).map(|j| pb.d[k + 1][j] * ctrl[j][c].v).sum();
+                linear + D::chain(0.0, &[lambda], &[slope])
+            })
+        });
+        slot_var[DURATION_SLOT] = Some(l.duration_var);
+        let duration = D::variable(segment.duration_s, DURATION_SLOT);
+        let jets = compose(&path, &motion, duration);
+        let push = |rows: &mut Rows, g: D| {
+            rows.push(
+                g.v,
+                g.d.iter()
+                    .zip(&slot_var)
+                    .filter_map(|(&d, v)| v.map(|v| (v, d)))
+                    .filter(|(_, d)| *d != 0.0)
+                    .map(|(v, d)| (v, d * l.scale[v])),
+            );
+        };
+        for g in dynamic_rows(&self.problem.vehicle, &jets) {
+            push(rows, g);
+        }
+        let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
+        for collider in &self.colliders {
+            push(
+                rows,
+                clearance_row(collider, &position, self.problem.vehicle_radius_m),
+            );
+        }
+    }
+}
+
+impl Nlp for SegmentNlp<'_> {
+    fn dimension(&self) -> usize {
+        self.layout.scale.len()
+    }
+    fn objective(&self) -> &[f64] {
+        &self.objective
+    }
+    fn bounds(&self) -> (&[f64], &[f64]) {
+        (&self.lo, &self.hi)
+    }
+    fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
+        &self.linear
+    }
+    fn rows(&self, x: &[f64]) -> Rows {
+        let segment = self.unpack(x);
+        let per_sample = DYNAMIC_ROWS + self.colliders.len();
+        let mut rows = Rows::with_capacity(self.grid.len() * per_sample, self.grid.len() * 300);
+        for &s in &self.grid {
+            self.sample_rows(&segment, s, &mut rows);
+        }
+        rows
+    }
+}
+
+/// Values of every row of one sample (f64, no derivatives), for verification and line searches.
+pub fn sample_limit_values(
+    vehicle: &Vehicle,
+    colliders: &[Collider],
+    radius_m: f64,
+    segment: &Segment,
+    s: f64,
+) -> ([f64; DYNAMIC_ROWS], Vec<f64>, [f64; 3]) {
+    let motion = segment.motion.derivatives(s);
+    let path = segment.path.derivatives(motion[0]);
+    let jets = compose(&path, &motion, segment.duration_s);
+    let dynamic = dynamic_rows(vehicle, &jets);
+    let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
+    let clearance = colliders
+        .iter()
+        .map(|c| clearance_row::<f64>(c, &position, radius_m))
+        .collect();
+    (dynamic, clearance, position)
+}
+
+/// The uniform grid of `n` normalised times in `[0, 1]`, both ends included.
+pub fn uniform_grid(n: usize) -> Vec<f64> {
+    let n = n.max(2);
+    (0..n).map(|j| j as f64 / (n - 1) as f64).collect()
+}
+
+/// A motion profile with `free` evenly spread free control points.
+pub fn initial_motion(free: usize) -> Motion {
+    Motion::uniform(free)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::trajectory::Path;
+
+    fn problem_with_obstacle() -> Problem {
+        let path = Path::straight([1.0, 1.0, 0.5, 0.0], [12.0, 6.0, 9.0, 0.0], 9).unwrap();
+        Problem {
+            vehicle: Vehicle::default(),
+            workspace: Workspace {
+                min: [0.0; 3],
+                max: [14.0; 3],
+            },
+            obstacles: vec![Obstacle::Sphere {
+                center: [6.0, 3.0, 4.0],
+                radius: 1.0,
+            }],
+            vehicle_radius_m: 0.3,
+            fixed_altitude_m: None,
+            segments: vec![SegmentSpec {
+                path,
+                pinned: vec![false; 9],
+                imposed: false,
+                yaw_free: true,
+                motion_free: 4,
+            }],
+            samples: 15,
+        }
+    }
+
+    /// Every Jacobian entry (path, motion, duration) against central finite differences.
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let mut path = spec.path.clone();
+        for (i, p) in path.control_mut().iter_mut().enumerate() {
+            p[0] += 0.3 * (i as f64).sin();
+            p[1] -= 0.2 * (i as f64 * 1.3).cos();
+            p[3] = 0.05 * (i as f64 * 0.7).sin();
+        }
+        let start = Segment {
+            path,
+            motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
+            duration_s: 7.0,
+        };
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
+        let x = nlp.pack(&start);
+        let rows = nlp.rows(&x);
+        let n = nlp.dimension();
+        let m = rows.values.len();
+        let h = 1e-6;
+        let mut worst = 0.0_f64;
+        for v in 0..n {
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[v] += h;
+            xm[v] -= h;
+            let (rp, rm) = (nlp.rows(&xp), nlp.rows(&xm));
+            for i in 0..m {
+                let fd = (rp.values[i] - rm.values[i]) / (2.0 * h);
+                let exact: f64 = rows
+                    .gradient(i)
+                    .iter()
+                    .filter(|(j, _)| *j == v)
+                    .map(|(_, g)| g)
+                    .sum();
+                let err = (fd - exact).abs() / (1.0 + exact.abs());
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-5,
+                    "row {i} ({:?}) var {v}: fd {fd} exact {exact}",
+                    nlp.row_kind(i)
+                );
+            }
+        }
+        assert!(worst > 0.0);
+    }
+
+    #[test]
+    fn pack_unpack_round_trip() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let start = Segment {
+            path: spec.path.clone(),
+            motion: Motion::uniform(4),
+            duration_s: 9.0,
+        };
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(5));
+        let back = nlp.unpack(&nlp.pack(&start));
+        assert_eq!(back, start);
+        // 7 free path points × 4 outputs + 4 motion points + T.
+        assert_eq!(nlp.dimension(), 7 * 4 + 4 + 1);
+    }
+}

@@ -1,0 +1,630 @@
+//! A trust-region SQP for problems with a linear objective and many sampled inequality
+//! constraints (Sℓ∞QP: Fletcher's elastic SQP with an ℓ∞ penalty, Yuan's trust-region variant).
+//!
+//! Each iteration solves, with Clarabel,
+//! ```text
+//!   min_{d, s}  cᵀd + ½ dᵀ B d + μ s
+//!   s.t.        g_i(x) + ∇g_i(x)ᵀ d ≤ s     (screened nonlinear rows)
+//!               A (x + d) ≤ b                (linear rows, kept exact)
+//!               max(lo − x, −Δ) ≤ d ≤ min(hi − x, Δ),  s ≥ 0
+//! ```
+//! The elastic slack `s` makes every subproblem feasible, so feasibility restoration is built in:
+//! from an infeasible point the step minimises the linearised worst violation. Steps are accepted
+//! on the merit `φ(x) = cᵀx + μ max(0, max_i g_i(x))`; `B` is a damped-BFGS approximation of the
+//! Lagrangian Hessian. Rows that cannot reach zero within the trust region
+//! (`g_i + ‖∇g_i‖₁ Δ < 0`) are left out of the subproblem, which does not change its solution and
+//! keeps it small.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Largest penalty weight: beyond it the problem is treated as infeasible.
+const MAX_PENALTY: f64 = 1e8;
+
+/// Nonlinear inequality rows `g(x) ≤ 0` with sparse gradients.
+#[derive(Debug, Clone, Default)]
+pub struct Rows {
+    /// Row values.
+    pub values: Vec<f64>,
+    /// Start of each row's gradient entries in `entries` (length `values.len() + 1`).
+    pub offsets: Vec<usize>,
+    /// `(variable, ∂g/∂x)` pairs, row after row.
+    pub entries: Vec<(usize, f64)>,
+}
+
+impl Rows {
+    /// Empty rows with room reserved.
+    pub fn with_capacity(rows: usize, entries: usize) -> Self {
+        let mut offsets = Vec::with_capacity(rows + 1);
+        offsets.push(0);
+        Self {
+            values: Vec::with_capacity(rows),
+            offsets,
+            entries: Vec::with_capacity(entries),
+        }
+    }
+
+    /// Starts a new row with the given value; push its gradient entries next.
+    pub fn push(&mut self, value: f64, gradient: impl IntoIterator<Item = (usize, f64)>) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        self.values.push(value);
+        self.entries.extend(gradient);
+        self.offsets.push(self.entries.len());
+    }
+
+    /// Gradient entries of row `i`.
+    pub fn gradient(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Largest row value and its index (`None` when there are no rows).
+    pub fn max(&self) -> Option<(usize, f64)> {
+        self.values
+            .iter()
+            .copied()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+/// The problem the SQP solves: minimise `cᵀx` subject to `g(x) ≤ 0`, `A x ≤ b`, `lo ≤ x ≤ hi`.
+pub trait Nlp {
+    /// Number of variables.
+    fn dimension(&self) -> usize;
+    /// The objective gradient `c` (the objective is linear).
+    fn objective(&self) -> &[f64];
+    /// Variable bounds `(lo, hi)`; use infinities for none.
+    fn bounds(&self) -> (&[f64], &[f64]);
+    /// Linear rows `a_jᵀ x ≤ b_j` as sparse rows.
+    fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)];
+    /// Nonlinear rows at `x`, with gradients. Row `i` must mean the same constraint at every `x`.
+    fn rows(&self, x: &[f64]) -> Rows;
+}
+
+/// Settings of the SQP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqpSettings {
+    /// Largest number of iterations.
+    pub max_iterations: usize,
+    /// Wall-clock limit.
+    pub time_limit: Duration,
+    /// A point is feasible when `max g ≤ feasibility_tol`.
+    pub feasibility_tol: f64,
+    /// Converged when a feasible step changes the objective by less than this (relative).
+    pub optimality_tol: f64,
+    /// Initial trust-region radius (in the variables' units; scale them beforehand).
+    pub initial_radius: f64,
+    /// Largest trust-region radius.
+    pub max_radius: f64,
+    /// Initial penalty weight μ.
+    pub initial_penalty: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 300,
+            time_limit: Duration::from_secs(30),
+            feasibility_tol: 1e-7,
+            optimality_tol: 1e-9,
+            initial_radius: 0.5,
+            max_radius: 5.0,
+            initial_penalty: 10.0,
+        }
+    }
+}
+
+/// How an SQP run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SqpStatus {
+    /// A feasible point where no step improves the model: a KKT point up to tolerance.
+    Converged,
+    /// No step reduces the worst violation: a stationary point of the infeasibility.
+    Infeasible,
+    /// The iteration limit was reached.
+    IterationLimit,
+    /// The time limit was reached.
+    TimeLimit,
+    /// Another thread asked to stop.
+    Cancelled,
+    /// The QP subproblem failed numerically.
+    NumericalFailure,
+}
+
+/// One iterate, as reported to an observer.
+#[derive(Debug, Clone)]
+pub struct SqpIterate<'a> {
+    /// Iteration number (0 = the starting point).
+    pub iteration: usize,
+    /// Current point.
+    pub x: &'a [f64],
+    /// Objective `cᵀx`.
+    pub objective: f64,
+    /// Worst row violation `max(0, max g)`.
+    pub violation: f64,
+    /// Index of the row with the largest value.
+    pub worst_row: Option<usize>,
+    /// Trust-region radius.
+    pub radius: f64,
+}
+
+/// Result of an SQP run.
+#[derive(Debug, Clone)]
+pub struct SqpResult {
+    /// How the run ended.
+    pub status: SqpStatus,
+    /// The final iterate.
+    pub x: Vec<f64>,
+    /// The best feasible iterate seen (lowest objective), if any.
+    pub best_feasible: Option<Vec<f64>>,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Worst violation at `x`.
+    pub violation: f64,
+    /// Row multipliers of the last subproblem (indexed like `rows`), zero for rows left out.
+    pub multipliers: Vec<f64>,
+}
+
+/// Runs the SQP from `x0` (which must satisfy the bounds and linear rows).
+///
+/// `observe` sees every accepted iterate; `cancel` is polled every iteration.
+pub fn solve(
+    nlp: &dyn Nlp,
+    x0: &[f64],
+    settings: &SqpSettings,
+    cancel: Option<&AtomicBool>,
+    observe: &mut dyn FnMut(&SqpIterate),
+) -> SqpResult {
+    let n = nlp.dimension();
+    let c = nlp.objective().to_vec();
+    let (lo, hi) = nlp.bounds();
+    let started = Instant::now();
+    let mut x: Vec<f64> = x0
+        .iter()
+        .zip(lo.iter().zip(hi))
+        .map(|(&v, (&l, &h))| v.clamp(l, h))
+        .collect();
+    let mut rows = nlp.rows(&x);
+    let mut hessian = DenseSym::scaled_identity(n, 1e-4);
+    let mut radius = settings.initial_radius;
+    let mut penalty = settings.initial_penalty;
+    let mut multipliers = vec![0.0; rows.values.len()];
+    let mut best_feasible: Option<(f64, Vec<f64>)> = None;
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+    let violation_of = |r: &Rows| r.max().map_or(0.0, |(_, v)| v.max(0.0));
+
+    let mut status;
+    let mut iteration = 0;
+    let mut stalls = 0;
+    loop {
+        let objective = dot(&c, &x);
+        let violation = violation_of(&rows);
+        if violation <= settings.feasibility_tol
+            && best_feasible.as_ref().is_none_or(|(f, _)| objective < *f)
+        {
+            best_feasible = Some((objective, x.clone()));
+        }
+        observe(&SqpIterate {
+            iteration,
+            x: &x,
+            objective,
+            violation,
+            worst_row: rows.max().map(|(i, _)| i),
+            radius,
+        });
+        if cancel.is_some_and(|flag| flag.load(Ordering::Relaxed)) {
+            status = SqpStatus::Cancelled;
+            break;
+        }
+        if iteration >= settings.max_iterations {
+            status = SqpStatus::IterationLimit;
+            break;
+        }
+        if started.elapsed() > settings.time_limit {
+            status = SqpStatus::TimeLimit;
+            break;
+        }
+        iteration += 1;
+
+        let Some(step) = solve_subproblem(nlp, &x, &rows, &hessian, radius, penalty, lo, hi) else {
+            // Try a smaller region once before giving up.
+            radius *= 0.1;
+            if radius < 1e-10 {
+                status = SqpStatus::NumericalFailure;
+                break;
+            }
+            continue;
+        };
+        let model_decrease = penalty * violation
+            - (dot(&c, &step.d) + 0.5 * hessian.quad(&step.d) + penalty * step.slack);
+        let step_norm = step.d.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        // Penalty update: a step that stays inside the trust region yet keeps some elastic slack
+        // means the penalty is too small to make feasibility worth its cost in objective.
+        let inside_region = step_norm < 0.99 * radius;
+        if step.slack > settings.feasibility_tol && inside_region && penalty < MAX_PENALTY {
+            penalty = (penalty * 10.0).min(MAX_PENALTY);
+            continue;
+        }
+        let converged_model = model_decrease <= settings.optimality_tol * (1.0 + objective.abs());
+        // With the largest penalty, a step that cannot lower the linearised violation means the
+        // iterate is a stationary point of the infeasibility.
+        let stuck_infeasible = penalty >= MAX_PENALTY
+            && violation > settings.feasibility_tol
+            && step.slack >= violation - 1e-9 * (1.0 + violation);
+        if converged_model || step_norm < 1e-10 || stuck_infeasible {
+            store_multipliers(&mut multipliers, &step.row_multipliers);
+            status = if violation <= settings.feasibility_tol {
+                SqpStatus::Converged
+            } else {
+                SqpStatus::Infeasible
+            };
+            break;
+        }
+
+        let trial: Vec<f64> = x.iter().zip(&step.d).map(|(a, b)| a + b).collect();
+        let trial_rows = nlp.rows(&trial);
+        let trial_objective = dot(&c, &trial);
+        let trial_violation = violation_of(&trial_rows);
+        let actual_decrease =
+            (objective + penalty * violation) - (trial_objective + penalty * trial_violation);
+        let ratio = actual_decrease / model_decrease;
+        if ratio > 0.1 {
+            // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so
+            // only the constraint curvature enters).
+            let mut y = vec![0.0; n];
+            for &(row, m) in &step.row_multipliers {
+                if row < trial_rows.values.len() {
+                    for &(j, g) in trial_rows.gradient(row) {
+                        y[j] += m * g;
+                    }
+                    for &(j, g) in rows.gradient(row) {
+                        y[j] -= m * g;
+                    }
+                }
+            }
+            hessian.damped_bfgs_update(&step.d, &y);
+            x = trial;
+            rows = trial_rows;
+            store_multipliers(&mut multipliers, &step.row_multipliers);
+            if ratio > 0.75 && step_norm > 0.9 * radius {
+                radius = (radius * 2.0).min(settings.max_radius);
+            }
+            let relative_change = (objective - trial_objective).abs() / (1.0 + objective.abs());
+            if trial_violation <= settings.feasibility_tol
+                && relative_change < settings.optimality_tol
+                && violation <= settings.feasibility_tol
+            {
+                stalls += 1;
+                if stalls >= 3 {
+                    status = SqpStatus::Converged;
+                    break;
+                }
+            } else {
+                stalls = 0;
+            }
+        } else {
+            radius = 0.25 * step_norm.min(radius);
+            if radius < 1e-9 {
+                status = if violation <= settings.feasibility_tol {
+                    SqpStatus::Converged
+                } else {
+                    SqpStatus::Infeasible
+                };
+                break;
+            }
+        }
+    }
+    let violation = violation_of(&rows);
+    SqpResult {
+        status,
+        x,
+        best_feasible: best_feasible.map(|(_, x)| x),
+        iterations: iteration,
+        violation,
+        multipliers,
+    }
+}
+
+fn store_multipliers(all: &mut [f64], sparse: &[(usize, f64)]) {
+    all.iter_mut().for_each(|m| *m = 0.0);
+    for &(i, m) in sparse {
+        if let Some(slot) = all.get_mut(i) {
+            *slot = m;
+        }
+    }
+}
+
+struct Step {
+    d: Vec<f64>,
+    slack: f64,
+    /// Multipliers of the nonlinear rows in the subproblem: (row index, multiplier ≥ 0).
+    row_multipliers: Vec<(usize, f64)>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_subproblem(
+    nlp: &dyn Nlp,
+    x: &[f64],
+    rows: &Rows,
+    hessian: &DenseSym,
+    radius: f64,
+    penalty: f64,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<Step> {
+    let n = x.len();
+    let slack = n; // index of the elastic slack variable
+    let mut tri_i = Vec::new();
+    let mut tri_j = Vec::new();
+    let mut tri_v = Vec::new();
+    let mut b = Vec::new();
+    let mut kept = Vec::new();
+    let mut push_row = |entries: &mut dyn Iterator<Item = (usize, f64)>, rhs: f64| {
+        let r = b.len();
+        for (j, v) in entries {
+            tri_i.push(r);
+            tri_j.push(j);
+            tri_v.push(v);
+        }
+        b.push(rhs);
+        r
+    };
+    // Nonlinear rows that can become active within the trust region.
+    for (i, &g) in rows.values.iter().enumerate() {
+        let grad = rows.gradient(i);
+        let reach: f64 = grad.iter().map(|(_, v)| v.abs()).sum::<f64>() * radius;
+        if g + reach < -1e-9 {
+            continue;
+        }
+        let mut entries = grad.iter().copied().chain(std::iter::once((slack, -1.0)));
+        push_row(&mut entries, -g);
+        kept.push(i);
+    }
+    let nonlinear_count = kept.len();
+    // Linear rows: a (x + d) ≤ b  →  a d ≤ b − a x.
+    for (a, rhs) in nlp.linear_rows() {
+        let ax: f64 = a.iter().map(|&(j, v)| v * x[j]).sum();
+        let mut entries = a.iter().copied();
+        push_row(&mut entries, (rhs - ax).max(0.0));
+    }
+    // Bounds with the trust region.
+    for j in 0..n {
+        let upper = (hi[j] - x[j]).min(radius).max(0.0);
+        let lower = (lo[j] - x[j]).max(-radius).min(0.0);
+        push_row(&mut std::iter::once((j, 1.0)), upper);
+        push_row(&mut std::iter::once((j, -1.0)), -lower);
+    }
+    push_row(&mut std::iter::once((slack, -1.0)), 0.0);
+    let m = b.len();
+    let a = CscMatrix::new_from_triplets(m, n + 1, tri_i, tri_j, tri_v);
+    let p = hessian.to_csc_upper(n + 1);
+    let mut q = nlp.objective().to_vec();
+    q.push(penalty);
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .max_iter(100)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .ok()?;
+    let cones = [NonnegativeConeT(m)];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        _ => return None,
+    }
+    let sol = &solver.solution;
+    let d = sol.x[..n].to_vec();
+    if d.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let row_multipliers = kept
+        .iter()
+        .zip(&sol.z[..nonlinear_count])
+        .filter(|(_, &z)| z > 1e-12)
+        .map(|(&i, &z)| (i, z))
+        .collect();
+    Some(Step {
+        d,
+        slack: sol.x[n].max(0.0),
+        row_multipliers,
+    })
+}
+
+/// A dense symmetric positive-definite matrix (the Hessian approximation).
+#[derive(Debug, Clone)]
+struct DenseSym {
+    n: usize,
+    a: Vec<f64>,
+}
+
+impl DenseSym {
+    fn scaled_identity(n: usize, scale: f64) -> Self {
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            a[i * n + i] = scale;
+        }
+        Self { n, a }
+    }
+
+    fn mul(&self, v: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| {
+                self.a[i * self.n..(i + 1) * self.n]
+                    .iter()
+                    .zip(v)
+                    .map(|(a, b)| a * b)
+                    .sum()
+            })
+            .collect()
+    }
+
+    fn quad(&self, v: &[f64]) -> f64 {
+        self.mul(v).iter().zip(v).map(|(a, b)| a * b).sum()
+    }
+
+    /// Powell's damped BFGS update: keeps the matrix positive definite.
+    fn damped_bfgs_update(&mut self, s: &[f64], y: &[f64]) {
+        let bs = self.mul(s);
+        let sbs: f64 = s.iter().zip(&bs).map(|(a, b)| a * b).sum();
+        if sbs <= 1e-16 {
+            return;
+        }
+        let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
+        let r: Vec<f64> = y
+            .iter()
+            .zip(&bs)
+            .map(|(yi, bi)| theta * yi + (1.0 - theta) * bi)
+            .collect();
+        let sr: f64 = s.iter().zip(&r).map(|(a, b)| a * b).sum();
+        if sr <= 1e-16 {
+            return;
+        }
+        let n = self.n;
+        for i in 0..n {
+            for j in 0..n {
+                self.a[i * n + j] += -bs[i] * bs[j] / sbs + r[i] * r[j] / sr;
+            }
+        }
+    }
+
+    /// Upper triangle as a CSC matrix of size `size` (extra rows/columns are zero).
+    fn to_csc_upper(&self, size: usize) -> CscMatrix<f64> {
+        let n = self.n;
+        let mut colptr = Vec::with_capacity(size + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..size {
+            if j < n {
+                for i in 0..=j {
+                    let v = self.a[i * n + j];
+                    if v != 0.0 {
+                        rowval.push(i);
+                        nzval.push(v);
+                    }
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        CscMatrix::new(size, size, colptr, rowval, nzval)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Minimise x + y subject to x² + y² ≤ 1: optimum (−1/√2, −1/√2).
+    struct Disk {
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        linear: Vec<(Vec<(usize, f64)>, f64)>,
+    }
+
+    impl Nlp for Disk {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn objective(&self) -> &[f64] {
+            &[1.0, 1.0]
+        }
+        fn bounds(&self) -> (&[f64], &[f64]) {
+            (&self.lo, &self.hi)
+        }
+        fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
+            &self.linear
+        }
+        fn rows(&self, x: &[f64]) -> Rows {
+            let mut r = Rows::with_capacity(1, 2);
+            r.push(
+                x[0] * x[0] + x[1] * x[1] - 1.0,
+                [(0, 2.0 * x[0]), (1, 2.0 * x[1])],
+            );
+            r
+        }
+    }
+
+    fn disk(linear: Vec<(Vec<(usize, f64)>, f64)>) -> Disk {
+        Disk {
+            lo: vec![-10.0; 2],
+            hi: vec![10.0; 2],
+            linear,
+        }
+    }
+
+    #[test]
+    fn solves_a_curved_problem_from_an_infeasible_start() {
+        let problem = disk(vec![]);
+        let r = solve(
+            &problem,
+            &[3.0, 0.5],
+            &SqpSettings::default(),
+            None,
+            &mut |_| {},
+        );
+        assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
+        let s = -std::f64::consts::FRAC_1_SQRT_2;
+        assert!((r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5, "{r:?}");
+    }
+
+    #[test]
+    fn respects_linear_rows() {
+        // Add x ≥ 0 (−x ≤ 0): optimum (0, −1).
+        let problem = disk(vec![(vec![(0, -1.0)], 0.0)]);
+        let r = solve(
+            &problem,
+            &[0.5, 0.5],
+            &SqpSettings::default(),
+            None,
+            &mut |_| {},
+        );
+        assert_eq!(r.status, SqpStatus::Converged);
+        assert!(r.x[0].abs() < 1e-6 && (r.x[1] + 1.0).abs() < 1e-5, "{:?}", r.x);
+    }
+
+    #[test]
+    fn reports_infeasibility() {
+        // x ≥ 2 and x² + y² ≤ 1 cannot both hold.
+        let problem = disk(vec![(vec![(0, -1.0)], -2.0)]);
+        let r = solve(
+            &problem,
+            &[2.0, 0.0],
+            &SqpSettings::default(),
+            None,
+            &mut |_| {},
+        );
+        assert_eq!(r.status, SqpStatus::Infeasible, "{r:?}");
+        assert!(r.best_feasible.is_none());
+    }
+
+    #[test]
+    fn can_be_cancelled_and_observed() {
+        let problem = disk(vec![]);
+        let flag = AtomicBool::new(true);
+        let mut seen = 0;
+        let r = solve(
+            &problem,
+            &[3.0, 0.5],
+            &SqpSettings::default(),
+            Some(&flag),
+            &mut |_| seen += 1,
+        );
+        assert_eq!(r.status, SqpStatus::Cancelled);
+        assert_eq!(seen, 1);
+    }
+}
