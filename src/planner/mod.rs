@@ -8,10 +8,14 @@ pub mod limits;
 pub mod model;
 pub mod obstacles;
 pub mod problem;
+pub mod routes;
+pub mod solve;
 pub mod spline;
 pub mod sqp;
 pub mod trajectory;
+pub mod verify;
 
 pub use model::Vehicle;
 pub use problem::{Problem, SegmentSpec, Workspace};
 pub use trajectory::{Motion, Path, Sample, Segment, Trajectory};
+pub use solve::{plan, Control, Plan, PlanSettings, PlanStatus, Progress};

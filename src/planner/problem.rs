@@ -16,7 +16,7 @@ const MOTION_SLOT: usize = SUPPORT * 4;
 const DURATION_SLOT: usize = SLOTS - 1;
 
 /// Scale of the variables in the SQP (physical = scale × scaled): sets the trust-region shape.
-const POSITION_SCALE_M: f64 = 1.0;
+const POSITION_SCALE_M: f64 = 0.3;
 const YAW_SCALE_RAD: f64 = 0.1;
 const MOTION_SCALE: f64 = 0.1;
 
@@ -248,13 +248,35 @@ impl<'a> SegmentNlp<'a> {
         self.kinds.get(i).copied()
     }
 
+    /// Workspace and yaw limits that control points sit on at `x`.
+    pub(crate) fn active_bounds(&self, x: &[f64]) -> Vec<LimitKind> {
+        let mut kinds = Vec::new();
+        for vars in &self.layout.path_var {
+            for (c, v) in vars.iter().enumerate() {
+                let Some(v) = *v else { continue };
+                let span = (self.hi[v] - self.lo[v]).abs().max(1.0);
+                let at_bound = (x[v] - self.lo[v]).abs() < 1e-6 * span
+                    || (self.hi[v] - x[v]).abs() < 1e-6 * span;
+                if at_bound {
+                    kinds.push(if c == 3 {
+                        LimitKind::Yaw
+                    } else {
+                        LimitKind::Workspace
+                    });
+                }
+            }
+        }
+        kinds
+    }
+
     /// Normalised sample times.
     pub(crate) fn grid(&self) -> &[f64] {
         &self.grid
     }
 
-    /// Rows of one sample, appended to `rows`.
-    fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
+    /// The rows of one sample as dual numbers over its local slots, and the variable behind each
+    /// slot.
+    fn sample_duals(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], Vec<D>) {
         let l = &self.layout;
         let mut slot_var = [None; SLOTS];
         // Motion profile with its local variables.
@@ -301,27 +323,60 @@ impl<'a> SegmentNlp<'a> {
         slot_var[DURATION_SLOT] = Some(l.duration_var);
         let duration = D::variable(segment.duration_s, DURATION_SLOT);
         let jets = compose(&path, &motion, duration);
-        let push = |rows: &mut Rows, g: D| {
+        let mut duals = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
+        duals.extend(dynamic_rows(&self.problem.vehicle, &jets));
+        let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
+        for collider in &self.colliders {
+            duals.push(clearance_row(
+                collider,
+                &position,
+                self.problem.vehicle_radius_m,
+            ));
+        }
+        (slot_var, duals)
+    }
+
+    /// Rows of one sample, appended to `rows` (gradients in scaled variables).
+    fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
+        let scale = &self.layout.scale;
+        let (slot_var, duals) = self.sample_duals(segment, s);
+        for g in duals {
             rows.push(
                 g.v,
                 g.d.iter()
                     .zip(&slot_var)
                     .filter_map(|(&d, v)| v.map(|v| (v, d)))
                     .filter(|(_, d)| *d != 0.0)
-                    .map(|(v, d)| (v, d * l.scale[v])),
-            );
-        };
-        for g in dynamic_rows(&self.problem.vehicle, &jets) {
-            push(rows, g);
-        }
-        let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
-        for collider in &self.colliders {
-            push(
-                rows,
-                clearance_row(collider, &position, self.problem.vehicle_radius_m),
+                    .map(|(v, d)| (v, d * scale[v])),
             );
         }
     }
+
+    /// Rows per sample.
+    fn rows_per_sample(&self) -> usize {
+        DYNAMIC_ROWS + self.colliders.len()
+    }
+
+    /// Sets scaled variable `v` of `segment` to `value`.
+    fn set_variable(&self, segment: &mut Segment, v: usize, value: f64) {
+        let l = &self.layout;
+        let physical = value * l.scale[v];
+        if v == l.duration_var {
+            segment.duration_s = physical;
+            return;
+        }
+        if let Some(k) = l.motion_var.iter().position(|m| *m == Some(v)) {
+            segment.motion.free_mut()[k - MOTION_PINNED] = physical;
+            return;
+        }
+        for (i, vars) in l.path_var.iter().enumerate() {
+            if let Some(c) = vars.iter().position(|m| *m == Some(v)) {
+                segment.path.control_mut()[i][c] = physical;
+                return;
+            }
+        }
+    }
+
 }
 
 impl Nlp for SegmentNlp<'_> {
@@ -337,9 +392,80 @@ impl Nlp for SegmentNlp<'_> {
     fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
         &self.linear
     }
+    fn lagrangian_hessian(&self, x: &[f64], multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
+        let n = self.dimension();
+        let per_sample = self.rows_per_sample();
+        let segment = self.unpack(x);
+        // Multipliers grouped by sample.
+        let mut by_sample: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
+        for &(row, m) in multipliers {
+            let (sample, local) = (row / per_sample, row % per_sample);
+            match by_sample.last_mut() {
+                Some((s, list)) if *s == sample => list.push((local, m)),
+                _ => by_sample.push((sample, vec![(local, m)])),
+            }
+        }
+        let mut hessian = vec![0.0; n * n];
+        let step = 1e-6;
+        for (sample, weights) in by_sample {
+            let s = *self.grid.get(sample)?;
+            let (slot_var, base) = self.sample_duals(&segment, s);
+            let weighted = |duals: &[D]| -> [f64; SLOTS] {
+                let mut g = [0.0; SLOTS];
+                for &(local, m) in &weights {
+                    for (gk, dk) in g.iter_mut().zip(&duals[local].d) {
+                        *gk += m * dk;
+                    }
+                }
+                g
+            };
+            let g0 = weighted(&base);
+            let active: Vec<(usize, usize)> = slot_var
+                .iter()
+                .enumerate()
+                .filter_map(|(k, v)| v.map(|v| (k, v)))
+                .collect();
+            let dim = active.len();
+            // Columns by forward differences of the exact gradient (in scaled variables).
+            let mut local = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+            for (col, &(_, v)) in active.iter().enumerate() {
+                let mut perturbed = segment.clone();
+                self.set_variable(&mut perturbed, v, x[v] + step);
+                let (vars2, duals2) = self.sample_duals(&perturbed, s);
+                if vars2 != slot_var {
+                    continue; // crossed a knot span; leave this column out
+                }
+                let g1 = weighted(&duals2);
+                for (row, &(k, vr)) in active.iter().enumerate() {
+                    local[(row, col)] =
+                        (g1[k] - g0[k]) / step * self.layout.scale[vr];
+                }
+            }
+            for (r, &(_, vr)) in active.iter().enumerate() {
+                for (c, &(_, vc)) in active.iter().enumerate() {
+                    hessian[vr * n + vc] += 0.5 * (local[(r, c)] + local[(c, r)]);
+                }
+            }
+        }
+        // Keep the positive curvature of the whole Lagrangian only, so that the QP stays convex
+        // (per-sample clipping would lose the cancellations between samples).
+        let full = nalgebra::DMatrix::from_row_slice(n, n, &hessian);
+        let eig = nalgebra::SymmetricEigen::new(full);
+        let clipped = eig.eigenvalues.map(|e| e.max(0.0));
+        let psd = &eig.eigenvectors
+            * nalgebra::DMatrix::from_diagonal(&clipped)
+            * eig.eigenvectors.transpose();
+        for r in 0..n {
+            for c in 0..n {
+                hessian[r * n + c] = 0.5 * (psd[(r, c)] + psd[(c, r)]);
+            }
+        }
+        Some(hessian)
+    }
+
     fn rows(&self, x: &[f64]) -> Rows {
         let segment = self.unpack(x);
-        let per_sample = DYNAMIC_ROWS + self.colliders.len();
+        let per_sample = self.rows_per_sample();
         let mut rows = Rows::with_capacity(self.grid.len() * per_sample, self.grid.len() * 300);
         for &s in &self.grid {
             self.sample_rows(&segment, s, &mut rows);

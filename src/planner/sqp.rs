@@ -85,6 +85,12 @@ pub trait Nlp {
     fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)];
     /// Nonlinear rows at `x`, with gradients. Row `i` must mean the same constraint at every `x`.
     fn rows(&self, x: &[f64]) -> Rows;
+    /// A positive semi-definite approximation of the Lagrangian Hessian `Σ m_i ∇²g_i(x)` for the
+    /// given row multipliers, dense row-major `n × n`; `None` to let the SQP use quasi-Newton
+    /// updates instead.
+    fn lagrangian_hessian(&self, _x: &[f64], _multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 /// Settings of the SQP.
@@ -192,8 +198,11 @@ pub fn solve(
         .collect();
     let mut rows = nlp.rows(&x);
     let mut hessian = DenseSym::scaled_identity(n, 1e-4);
+    let mut scaled_initial_hessian = false;
+    let hessian_floor = 1e-6;
     let mut radius = settings.initial_radius;
-    let mut penalty = settings.initial_penalty;
+    let mut penalty = std::env::var("SQP_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(settings.initial_penalty);
+    let expand: f64 = std::env::var("SQP_EXPAND").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
     let mut multipliers = vec![0.0; rows.values.len()];
     let mut best_feasible: Option<(f64, Vec<f64>)> = None;
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
@@ -267,32 +276,76 @@ pub fn solve(
             break;
         }
 
-        let trial: Vec<f64> = x.iter().zip(&step.d).map(|(a, b)| a + b).collect();
-        let trial_rows = nlp.rows(&trial);
-        let trial_objective = dot(&c, &trial);
-        let trial_violation = violation_of(&trial_rows);
-        let actual_decrease =
-            (objective + penalty * violation) - (trial_objective + penalty * trial_violation);
-        let ratio = actual_decrease / model_decrease;
-        if ratio > 0.1 {
-            // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so
-            // only the constraint curvature enters).
-            let mut y = vec![0.0; n];
-            for &(row, m) in &step.row_multipliers {
-                if row < trial_rows.values.len() {
-                    for &(j, g) in trial_rows.gradient(row) {
-                        y[j] += m * g;
-                    }
-                    for &(j, g) in rows.gradient(row) {
-                        y[j] -= m * g;
-                    }
+        let mut trial: Vec<f64> = x.iter().zip(&step.d).map(|(a, b)| a + b).collect();
+        let mut trial_rows = nlp.rows(&trial);
+        let merit = |obj: f64, viol: f64| obj + penalty * viol;
+        let mut ratio = (merit(objective, violation)
+            - merit(dot(&c, &trial), violation_of(&trial_rows)))
+            / model_decrease;
+        let mut d = step.d.clone();
+        if ratio < 0.75 {
+            // Second-order correction (Fletcher): re-solve with the constraint values at the
+            // trial point, linearised back to x. It removes the curvature error that would
+            // otherwise reject good steps (the Maratos effect) and stall the trust region.
+            let mut corrected = rows.clone();
+            for (i, value) in corrected.values.iter_mut().enumerate() {
+                let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * d[j]).sum();
+                *value = trial_rows.values[i] - jd;
+            }
+            if let Some(soc) =
+                solve_subproblem(nlp, &x, &corrected, &hessian, radius, penalty, lo, hi)
+            {
+                let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
+                let soc_rows = nlp.rows(&soc_trial);
+                let soc_ratio = (merit(objective, violation)
+                    - merit(dot(&c, &soc_trial), violation_of(&soc_rows)))
+                    / model_decrease;
+                if soc_ratio > ratio {
+                    ratio = soc_ratio;
+                    trial = soc_trial;
+                    trial_rows = soc_rows;
+                    d = soc.d;
                 }
             }
-            hessian.damped_bfgs_update(&step.d, &y);
+        }
+        let trial_objective = dot(&c, &trial);
+        let trial_violation = violation_of(&trial_rows);
+        if std::env::var_os("QP_DEBUG").is_some() { let at: Vec<usize> = step.d.iter().enumerate().filter(|(_, v)| v.abs() > 0.95 * radius).map(|(i, _)| i).collect(); eprintln!("at TR: {at:?}"); eprintln!("it {iteration} obj {objective:.6} viol {violation:.2e} tviol {trial_violation:.2e} pred {model_decrease:.2e} ratio {ratio:.3} r {radius:.2e} step {step_norm:.2e} mu {penalty:.1e} slack {:.1e} rows {}", step.slack, step.row_multipliers.len()); }
+        // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so only
+        // the constraint curvature enters). Rejected steps carry curvature information too.
+        let mut y = vec![0.0; n];
+        for &(row, m) in &step.row_multipliers {
+            if row < trial_rows.values.len() {
+                for &(j, g) in trial_rows.gradient(row) {
+                    y[j] += m * g;
+                }
+                for &(j, g) in rows.gradient(row) {
+                    y[j] -= m * g;
+                }
+            }
+        }
+        if !scaled_initial_hessian {
+            // Shanno-Phua: size the initial matrix from the first curvature pair.
+            let yy: f64 = y.iter().map(|v| v * v).sum();
+            let sy: f64 = d.iter().zip(&y).map(|(a, b)| a * b).sum();
+            if sy > 1e-14 {
+                hessian = DenseSym::scaled_identity(n, (yy / sy).clamp(1e-6, 1e6));
+                scaled_initial_hessian = true;
+            }
+        }
+        hessian.damped_bfgs_update(&d, &y);
+        if ratio > 0.1 {
             x = trial;
             rows = trial_rows;
+            if let Some(exact) = nlp
+                .lagrangian_hessian(&x, &step.row_multipliers)
+                .filter(|h| h.iter().all(|v| v.is_finite()))
+            {
+                if std::env::var_os("QP_DEBUG").is_some() { let mx = (0..n).map(|i| exact[i*n+i]).fold(0.0f64, f64::max); eprintln!("H diag max {mx:.3e}"); }
+                hessian = DenseSym::from_dense(n, exact, hessian_floor);
+            }
             store_multipliers(&mut multipliers, &step.row_multipliers);
-            if ratio > 0.75 && step_norm > 0.9 * radius {
+            if ratio > expand && step_norm > 0.9 * radius {
                 radius = (radius * 2.0).min(settings.max_radius);
             }
             let relative_change = (objective - trial_objective).abs() / (1.0 + objective.abs());
@@ -410,9 +463,9 @@ fn solve_subproblem(
         .verbose(false)
         .presolve_enable(false)
         .max_iter(100)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(1e-9)
+        .tol_gap_rel(1e-8)
+        .tol_feas(1e-9)
         .build()
         .ok()?;
     let cones = [NonnegativeConeT(m)];
@@ -420,7 +473,10 @@ fn solve_subproblem(
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        _ => return None,
+        other => {
+            if std::env::var_os("QP_DEBUG").is_some() { eprintln!("QP status {other:?} m={m}"); }
+            return None;
+        }
     }
     let sol = &solver.solution;
     let d = sol.x[..n].to_vec();
@@ -452,6 +508,14 @@ impl DenseSym {
         let mut a = vec![0.0; n * n];
         for i in 0..n {
             a[i * n + i] = scale;
+        }
+        Self { n, a }
+    }
+
+    /// A matrix from dense row-major data, with `floor` added on the diagonal.
+    fn from_dense(n: usize, mut a: Vec<f64>, floor: f64) -> Self {
+        for i in 0..n {
+            a[i * n + i] += floor;
         }
         Self { n, a }
     }

@@ -1,0 +1,504 @@
+//! Planning a whole problem: initial guesses, the SQP, dense re-verification with grid
+//! refinement, distinct routes around obstacles solved in parallel, and the honest outcome.
+
+use super::limits::LimitKind;
+use super::problem::{sample_limit_values, uniform_grid, Problem, SegmentNlp, SegmentSpec};
+use super::routes;
+use super::sqp::{self, Nlp, SqpSettings, SqpStatus};
+use super::trajectory::{Motion, Path, Segment, Trajectory};
+use super::verify::{verify, Tolerances, Verification};
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Settings of a planning run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    /// Settings of each SQP run.
+    pub sqp: SqpSettings,
+    /// The dense check uses this many times the optimisation grid's samples (at least 10).
+    pub verify_factor: usize,
+    /// How many times the grid may be refined where the dense check fails.
+    pub max_refinements: usize,
+    /// Tolerances of the dense check.
+    pub tolerances: Tolerances,
+    /// Most distinct routes around obstacles to try (free paths only).
+    pub max_routes: usize,
+    /// Solve routes and segments on several threads.
+    pub parallel: bool,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        Self {
+            sqp: SqpSettings::default(),
+            verify_factor: 10,
+            max_refinements: 4,
+            tolerances: Tolerances::default(),
+            max_routes: 6,
+            parallel: true,
+        }
+    }
+}
+
+/// How planning ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    /// A local optimum that holds every limit on the dense grid.
+    Converged,
+    /// No feasible trajectory was found; `Plan::binding` names the limit that could not be met.
+    Infeasible,
+    /// The iteration limit was reached; the trajectory is the best feasible iterate if any.
+    IterationLimit,
+    /// The time limit was reached; the trajectory is the best feasible iterate if any.
+    TimeLimit,
+    /// The run was cancelled from another thread.
+    Cancelled,
+    /// The optimizer converged but the dense check still fails after every refinement.
+    NotVerified,
+    /// The QP subproblem failed numerically.
+    NumericalFailure,
+}
+
+impl PlanStatus {
+    /// Whether the trajectory is a verified solution.
+    pub fn is_success(self) -> bool {
+        self == PlanStatus::Converged
+    }
+
+    /// Severity order used to combine segment outcomes (higher is worse).
+    fn severity(self) -> u8 {
+        match self {
+            PlanStatus::Converged => 0,
+            PlanStatus::NotVerified => 1,
+            PlanStatus::IterationLimit => 2,
+            PlanStatus::TimeLimit => 3,
+            PlanStatus::NumericalFailure => 4,
+            PlanStatus::Infeasible => 5,
+            PlanStatus::Cancelled => 6,
+        }
+    }
+}
+
+impl std::fmt::Display for PlanStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = match self {
+            PlanStatus::Converged => "converged",
+            PlanStatus::Infeasible => "infeasible",
+            PlanStatus::IterationLimit => "iteration_limit",
+            PlanStatus::TimeLimit => "time_limit",
+            PlanStatus::Cancelled => "cancelled",
+            PlanStatus::NotVerified => "not_verified",
+            PlanStatus::NumericalFailure => "numerical_failure",
+        };
+        f.write_str(s)
+    }
+}
+
+/// The outcome of planning.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The trajectory (the best one found, whatever the status).
+    pub trajectory: Trajectory,
+    /// How planning ended.
+    pub status: PlanStatus,
+    /// SQP iterations over all segments, refinements and routes.
+    pub iterations: usize,
+    /// Wall-clock time of the whole solve.
+    pub solve_time: Duration,
+    /// The dense re-verification of `trajectory`.
+    pub verification: Verification,
+    /// Limits active at the solution (or, when infeasible, the ones that could not be met).
+    pub binding: Vec<LimitKind>,
+    /// Routes tried (1 without obstacles) and the index of the one kept.
+    pub routes_tried: usize,
+    /// Index of the route kept.
+    pub route: usize,
+}
+
+/// One observed iterate.
+#[derive(Debug, Clone)]
+pub struct Progress<'a> {
+    /// Route index (0 when there is a single route).
+    pub route: usize,
+    /// Segment index.
+    pub segment: usize,
+    /// SQP iteration within the current run.
+    pub iteration: usize,
+    /// The segment at this iterate.
+    pub state: &'a Segment,
+    /// Worst normalised constraint violation on the optimisation grid.
+    pub violation: f64,
+}
+
+/// Cancellation and observation of a run.
+#[derive(Clone, Copy, Default)]
+pub struct Control<'a> {
+    /// Set to true from any thread to stop the run at the next iteration.
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called with every iterate (from solver threads: it must be `Sync`).
+    pub observer: Option<&'a (dyn Fn(&Progress) + Sync)>,
+}
+
+impl std::fmt::Debug for Control<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Control")
+            .field("cancel", &self.cancel.map(|c| c.load(Ordering::Relaxed)))
+            .field("observer", &self.observer.is_some())
+            .finish()
+    }
+}
+
+struct SegmentOutcome {
+    segment: Segment,
+    status: PlanStatus,
+    iterations: usize,
+    verification: Verification,
+    binding: Vec<LimitKind>,
+}
+
+/// Plans `problem`: the best verified trajectory over the candidate routes.
+///
+/// `warm` is a previous solution to start from (used where its structure matches the problem).
+pub fn plan(
+    problem: &Problem,
+    settings: &PlanSettings,
+    warm: Option<&Trajectory>,
+    control: Control,
+) -> Plan {
+    let started = Instant::now();
+    let candidates = starting_points(problem, settings, warm);
+    let routes_tried = candidates.len();
+    let solve_route = |route: usize, starts: &Vec<Segment>| -> Plan {
+        solve_route(problem, settings, route, starts, control, started)
+    };
+    let mut plans: Vec<Plan> = if settings.parallel && candidates.len() > 1 {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = candidates
+                .iter()
+                .enumerate()
+                .map(|(route, starts)| scope.spawn(move || solve_route(route, starts)))
+                .collect();
+            handles.into_iter().filter_map(|h| h.join().ok()).collect()
+        })
+    } else {
+        candidates
+            .iter()
+            .enumerate()
+            .map(|(route, starts)| solve_route(route, starts))
+            .collect()
+    };
+    let iterations = plans.iter().map(|p| p.iterations).sum();
+    // Best: verified first, then shortest.
+    plans.sort_by(|a, b| {
+        (!a.status.is_success())
+            .cmp(&!b.status.is_success())
+            .then(a.status.severity().cmp(&b.status.severity()))
+            .then(
+                a.trajectory
+                    .duration_s()
+                    .total_cmp(&b.trajectory.duration_s()),
+            )
+    });
+    let mut best = match plans.into_iter().next() {
+        Some(p) => p,
+        None => unreachable!("there is always at least one candidate route"),
+    };
+    best.iterations = iterations;
+    best.routes_tried = routes_tried;
+    best.solve_time = started.elapsed();
+    best
+}
+
+/// Starting segments for each candidate route.
+fn starting_points(
+    problem: &Problem,
+    settings: &PlanSettings,
+    warm: Option<&Trajectory>,
+) -> Vec<Vec<Segment>> {
+    let mut candidates = Vec::new();
+    if let Some(warm) = warm.filter(|w| structure_matches(problem, w)) {
+        let starts = problem
+            .segments
+            .iter()
+            .zip(&warm.segments)
+            .map(|(spec, w)| warm_segment(spec, w))
+            .collect();
+        candidates.push(starts);
+        return candidates;
+    }
+    let base: Vec<Segment> = problem
+        .segments
+        .iter()
+        .map(|spec| safe_start(problem, spec, spec.path.clone()))
+        .collect();
+    candidates.push(base);
+    // Distinct routes around obstacles for a free single-segment path.
+    if let [spec] = problem.segments.as_slice() {
+        let has_free_points = !spec.imposed && spec.pinned.iter().skip(1).any(|p| !p);
+        if has_free_points && !problem.obstacles.is_empty() && settings.max_routes > 1 {
+            for path in routes::candidate_paths(problem, spec, settings.max_routes) {
+                candidates.push(vec![safe_start(problem, spec, path)]);
+            }
+        }
+    }
+    candidates
+}
+
+fn structure_matches(problem: &Problem, warm: &Trajectory) -> bool {
+    warm.segments.len() == problem.segments.len()
+        && warm.segments.iter().zip(&problem.segments).all(|(w, s)| {
+            w.path.control().len() == s.path.control().len()
+                && w.motion.free().len() == s.motion_free
+                && w.duration_s.is_finite()
+                && w.duration_s > 0.0
+        })
+}
+
+/// A warm start: the previous segment, with every fixed control point taken from the spec.
+fn warm_segment(spec: &SegmentSpec, warm: &Segment) -> Segment {
+    let mut segment = warm.clone();
+    let n = spec.path.control().len();
+    for i in 0..n {
+        let fixed = spec.imposed || i == 0 || i + 1 == n || spec.pinned.get(i) == Some(&true);
+        if fixed {
+            segment.path.control_mut()[i] = spec.path.control()[i];
+        } else {
+            // Fixed coordinates (altitude, yaw when not free) come from the spec as well.
+            let w = &mut segment.path.control_mut()[i];
+            let s = spec.path.control()[i];
+            if !spec.yaw_free {
+                w[3] = s[3];
+            }
+        }
+    }
+    segment
+}
+
+/// The initial guess for a segment along `path`: an evenly spread motion profile and the
+/// shortest duration (on a 10 % ladder) at which every dynamic limit holds on the grid.
+fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
+    let motion = Motion::uniform(spec.motion_free);
+    let control = path.control();
+    let first = control[0];
+    let last = control[control.len() - 1];
+    let length: f64 = control
+        .windows(2)
+        .map(|w| (0..3).map(|c| (w[1][c] - w[0][c]).powi(2)).sum::<f64>().sqrt())
+        .sum();
+    let chord = (0..3)
+        .map(|c| (last[c] - first[c]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let mut segment = Segment {
+        path,
+        motion,
+        duration_s: 2.0 * length.max(chord).max(0.5).sqrt() + 1.0,
+    };
+    let grid = uniform_grid(problem.samples.max(20));
+    let worst = |seg: &Segment| -> f64 {
+        grid.iter()
+            .map(|&s| {
+                let (dynamic, _, _) =
+                    sample_limit_values(&problem.vehicle, &[], problem.vehicle_radius_m, seg, s);
+                dynamic.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let margin = -0.01;
+    let mut grow = 0;
+    while !(worst(&segment) <= margin) && grow < 60 {
+        segment.duration_s *= 1.25;
+        grow += 1;
+    }
+    for _ in 0..30 {
+        let mut shorter = segment.clone();
+        shorter.duration_s /= 1.1;
+        if worst(&shorter) <= margin {
+            segment = shorter;
+        } else {
+            break;
+        }
+    }
+    segment
+}
+
+fn solve_route(
+    problem: &Problem,
+    settings: &PlanSettings,
+    route: usize,
+    starts: &[Segment],
+    control: Control,
+    started: Instant,
+) -> Plan {
+    let solve_one = |segment: usize| -> SegmentOutcome {
+        solve_segment(
+            problem,
+            &problem.segments[segment],
+            starts[segment].clone(),
+            settings,
+            route,
+            segment,
+            control,
+        )
+    };
+    let outcomes: Vec<SegmentOutcome> = if settings.parallel && starts.len() > 1 {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..starts.len())
+                .map(|i| scope.spawn(move || solve_one(i)))
+                .collect();
+            handles.into_iter().filter_map(|h| h.join().ok()).collect()
+        })
+    } else {
+        (0..starts.len()).map(solve_one).collect()
+    };
+    let trajectory = Trajectory {
+        vehicle: problem.vehicle,
+        segments: outcomes.iter().map(|o| o.segment.clone()).collect(),
+    };
+    let status = outcomes
+        .iter()
+        .map(|o| o.status)
+        .max_by_key(|s| s.severity())
+        .unwrap_or(PlanStatus::Converged);
+    let mut binding: Vec<LimitKind> = outcomes.iter().flat_map(|o| o.binding.clone()).collect();
+    binding.sort();
+    binding.dedup();
+    let dense = outcomes
+        .iter()
+        .map(|o| o.verification.samples)
+        .sum::<usize>()
+        .max(2);
+    let verification = verify(problem, &trajectory, dense, &settings.tolerances);
+    let status = if status == PlanStatus::Converged && !verification.holds {
+        PlanStatus::NotVerified
+    } else {
+        status
+    };
+    Plan {
+        trajectory,
+        status,
+        iterations: outcomes.iter().map(|o| o.iterations).sum(),
+        solve_time: started.elapsed(),
+        verification,
+        binding,
+        routes_tried: 1,
+        route,
+    }
+}
+
+fn solve_segment(
+    problem: &Problem,
+    spec: &SegmentSpec,
+    start: Segment,
+    settings: &PlanSettings,
+    route: usize,
+    index: usize,
+    control: Control,
+) -> SegmentOutcome {
+    let mut grid = uniform_grid(problem.samples);
+    let mut current = start;
+    let mut iterations = 0;
+    let single = |segment: &Segment| Trajectory {
+        vehicle: problem.vehicle,
+        segments: vec![segment.clone()],
+    };
+    let dense_count = |grid: &[f64]| grid.len() * settings.verify_factor.max(10);
+    let mut outcome = None;
+    for round in 0..=settings.max_refinements {
+        let nlp = SegmentNlp::new(problem, spec, &current, grid.clone());
+        let x0 = nlp.pack(&current);
+        let mut observe = |it: &sqp::SqpIterate| {
+            if let Some(observer) = control.observer {
+                let state = nlp.unpack(it.x);
+                observer(&Progress {
+                    route,
+                    segment: index,
+                    iteration: it.iteration,
+                    state: &state,
+                    violation: it.violation,
+                });
+            }
+        };
+        let result = sqp::solve(&nlp, &x0, &settings.sqp, control.cancel, &mut observe);
+        iterations += result.iterations;
+        if std::env::var_os("PLAN_DEBUG").is_some() { eprintln!("round {round} grid {} its {} status {:?} T {:.5}", grid.len(), result.iterations, result.status, nlp.unpack(&result.x).duration_s); }
+        let status = match result.status {
+            SqpStatus::Converged => PlanStatus::Converged,
+            SqpStatus::Infeasible => PlanStatus::Infeasible,
+            SqpStatus::IterationLimit => PlanStatus::IterationLimit,
+            SqpStatus::TimeLimit => PlanStatus::TimeLimit,
+            SqpStatus::Cancelled => PlanStatus::Cancelled,
+            SqpStatus::NumericalFailure => PlanStatus::NumericalFailure,
+        };
+        let x = match (&result.status, &result.best_feasible) {
+            (SqpStatus::Converged, _) | (_, None) => result.x.clone(),
+            (_, Some(best)) => best.clone(),
+        };
+        current = nlp.unpack(&x);
+        let binding = binding_limits(&nlp, &x, status);
+        let verification = verify(
+            problem,
+            &single(&current),
+            dense_count(&grid),
+            &settings.tolerances,
+        );
+        let done = status != PlanStatus::Converged
+            || verification.holds
+            || round == settings.max_refinements;
+        let failures = verification.failures_t_s.clone();
+        outcome = Some(SegmentOutcome {
+            segment: current.clone(),
+            status,
+            iterations,
+            verification,
+            binding,
+        });
+        if done {
+            break;
+        }
+        refine(&mut grid, &failures, current.duration_s);
+    }
+    match outcome {
+        Some(mut o) => {
+            o.iterations = iterations;
+            if o.status == PlanStatus::Converged && !o.verification.holds {
+                o.status = PlanStatus::NotVerified;
+            }
+            o
+        }
+        None => unreachable!("the refinement loop runs at least once"),
+    }
+}
+
+/// Adds the failing instants (as normalised times) to the grid.
+fn refine(grid: &mut Vec<f64>, failures_t_s: &[f64], duration_s: f64) {
+    let stride = (failures_t_s.len() / 200).max(1);
+    for &t in failures_t_s.iter().step_by(stride) {
+        grid.push((t / duration_s).clamp(0.0, 1.0));
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+}
+
+/// Limits whose rows are (nearly) active at `x`; for an infeasible end, the violated ones.
+fn binding_limits(nlp: &SegmentNlp, x: &[f64], status: PlanStatus) -> Vec<LimitKind> {
+    let rows = nlp.rows(x);
+    let threshold = if status == PlanStatus::Infeasible {
+        rows.max().map_or(0.0, |(_, v)| v * 0.5).max(1e-6)
+    } else {
+        -1e-4
+    };
+    let mut kinds: Vec<LimitKind> = rows
+        .values
+        .iter()
+        .enumerate()
+        .filter(|(_, &v)| v >= threshold)
+        .filter_map(|(i, _)| nlp.row_kind(i).map(|(k, _)| k))
+        .collect();
+    kinds.extend(nlp.active_bounds(x));
+    kinds.sort();
+    kinds.dedup();
+    kinds
+}
