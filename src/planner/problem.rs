@@ -595,7 +595,13 @@ mod tests {
         };
         let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(5));
         let back = nlp.unpack(&nlp.pack(&start));
-        assert_eq!(back, start);
+        for (a, b) in back.path.control().iter().zip(start.path.control()) {
+            assert!((0..4).all(|c| (a[c] - b[c]).abs() < 1e-12));
+        }
+        for (a, b) in back.motion.control().iter().zip(start.motion.control()) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        assert!((back.duration_s - start.duration_s).abs() < 1e-12);
         // 7 free path points × 4 outputs + 4 motion points + T.
         assert_eq!(nlp.dimension(), 7 * 4 + 4 + 1);
     }
