@@ -1,2 +1,3 @@
 //! quadplan
 pub mod planner;
+pub mod render;
