@@ -7,7 +7,7 @@ use super::model::Vehicle;
 use super::obstacles::{Collider, Obstacle};
 use super::spline::SUPPORT;
 use super::sqp::{Nlp, Rows};
-use super::trajectory::{compose, Motion, Path, Segment, MOTION_PINNED};
+use super::trajectory::{compose, Path, Segment, MOTION_PINNED};
 
 /// Local AD slots of one sample: 6 path control points × 4 outputs, 6 motion points, the duration.
 const SLOTS: usize = SUPPORT * 4 + SUPPORT + 1;
@@ -269,11 +269,6 @@ impl<'a> SegmentNlp<'a> {
         kinds
     }
 
-    /// Normalised sample times.
-    pub(crate) fn grid(&self) -> &[f64] {
-        &self.grid
-    }
-
     /// The rows of one sample as dual numbers over its local slots, and the variable behind each
     /// slot.
     fn sample_duals(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], Vec<D>) {
@@ -500,15 +495,11 @@ pub fn uniform_grid(n: usize) -> Vec<f64> {
     (0..n).map(|j| j as f64 / (n - 1) as f64).collect()
 }
 
-/// A motion profile with `free` evenly spread free control points.
-pub fn initial_motion(free: usize) -> Motion {
-    Motion::uniform(free)
-}
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planner::trajectory::Path;
+    use crate::planner::trajectory::{Motion, Path};
 
     fn problem_with_obstacle() -> Problem {
         let path = Path::straight([1.0, 1.0, 0.5, 0.0], [12.0, 6.0, 9.0, 0.0], 9).unwrap();

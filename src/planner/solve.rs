@@ -279,7 +279,7 @@ fn warm_segment(spec: &SegmentSpec, warm: &Segment) -> Segment {
 /// The initial guess for a segment along `path`: an evenly spread motion profile and the
 /// shortest duration (on a 10 % ladder) at which every dynamic limit holds on the grid.
 fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
-    let motion = Motion::uniform(spec.motion_free);
+    let motion = Motion::smoothstep(spec.motion_free);
     let control = path.control();
     let first = control[0];
     let last = control[control.len() - 1];
@@ -405,6 +405,21 @@ fn solve_segment(
         segments: vec![segment.clone()],
     };
     let dense_count = |grid: &[f64]| grid.len() * settings.verify_factor.max(10);
+    // Continuation: with the path frozen, the motion profile and T converge in a few cheap
+    // iterations; the joint problem then starts from a tight, feasible point.
+    if !spec.imposed {
+        let frozen = SegmentSpec {
+            imposed: true,
+            ..spec.clone()
+        };
+        let nlp = SegmentNlp::new(problem, &frozen, &current, grid.clone());
+        let x0 = nlp.pack(&current);
+        let result = sqp::solve(&nlp, &x0, &settings.sqp, control.cancel, &mut |_| {});
+        iterations += result.iterations;
+        if let Some(best) = result.best_feasible.as_ref() {
+            current = nlp.unpack(best);
+        }
+    }
     let mut outcome = None;
     for round in 0..=settings.max_refinements {
         let nlp = SegmentNlp::new(problem, spec, &current, grid.clone());
@@ -423,7 +438,6 @@ fn solve_segment(
         };
         let result = sqp::solve(&nlp, &x0, &settings.sqp, control.cancel, &mut observe);
         iterations += result.iterations;
-        if std::env::var_os("PLAN_DEBUG").is_some() { eprintln!("round {round} grid {} its {} status {:?} T {:.5}", grid.len(), result.iterations, result.status, nlp.unpack(&result.x).duration_s); }
         let status = match result.status {
             SqpStatus::Converged => PlanStatus::Converged,
             SqpStatus::Infeasible => PlanStatus::Infeasible,

@@ -24,6 +24,8 @@ use std::time::{Duration, Instant};
 
 /// Largest penalty weight: beyond it the problem is treated as infeasible.
 const MAX_PENALTY: f64 = 1e8;
+/// Accepted steps over which progress is judged for convergence.
+const STALL_WINDOW: usize = 5;
 
 /// Nonlinear inequality rows `g(x) ≤ 0` with sparse gradients.
 #[derive(Debug, Clone, Default)]
@@ -102,7 +104,8 @@ pub struct SqpSettings {
     pub time_limit: Duration,
     /// A point is feasible when `max g ≤ feasibility_tol`.
     pub feasibility_tol: f64,
-    /// Converged when a feasible step changes the objective by less than this (relative).
+    /// Converged when feasible steps change the objective by less than this (relative, per
+    /// accepted step, averaged over a few steps).
     pub optimality_tol: f64,
     /// Initial trust-region radius (in the variables' units; scale them beforehand).
     pub initial_radius: f64,
@@ -118,7 +121,7 @@ impl Default for SqpSettings {
             max_iterations: 300,
             time_limit: Duration::from_secs(30),
             feasibility_tol: 1e-7,
-            optimality_tol: 1e-9,
+            optimality_tol: 1e-6,
             initial_radius: 0.5,
             max_radius: 5.0,
             initial_penalty: 10.0,
@@ -201,16 +204,15 @@ pub fn solve(
     let mut scaled_initial_hessian = false;
     let hessian_floor = 1e-6;
     let mut radius = settings.initial_radius;
-    let mut penalty = std::env::var("SQP_MU").ok().and_then(|v| v.parse().ok()).unwrap_or(settings.initial_penalty);
-    let expand: f64 = std::env::var("SQP_EXPAND").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    let mut penalty = settings.initial_penalty;
     let mut multipliers = vec![0.0; rows.values.len()];
     let mut best_feasible: Option<(f64, Vec<f64>)> = None;
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
     let violation_of = |r: &Rows| r.max().map_or(0.0, |(_, v)| v.max(0.0));
 
-    let mut status;
+    let status;
     let mut iteration = 0;
-    let mut stalls = 0;
+    let mut history: Vec<f64> = Vec::new();
     loop {
         let objective = dot(&c, &x);
         let violation = violation_of(&rows);
@@ -241,7 +243,8 @@ pub fn solve(
         }
         iteration += 1;
 
-        let Some(step) = solve_subproblem(nlp, &x, &rows, &hessian, radius, penalty, lo, hi) else {
+        let scaling = region_scaling(&rows, n);
+        let Some(step) = solve_subproblem(nlp, &x, &rows, &hessian, radius, &scaling, penalty, lo, hi) else {
             // Try a smaller region once before giving up.
             radius *= 0.1;
             if radius < 1e-10 {
@@ -252,7 +255,11 @@ pub fn solve(
         };
         let model_decrease = penalty * violation
             - (dot(&c, &step.d) + 0.5 * hessian.quad(&step.d) + penalty * step.slack);
-        let step_norm = step.d.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let step_norm = step
+            .d
+            .iter()
+            .zip(&scaling)
+            .fold(0.0_f64, |m, (v, s)| m.max(v.abs() / s));
         // Penalty update: a step that stays inside the trust region yet keeps some elastic slack
         // means the penalty is too small to make feasibility worth its cost in objective.
         let inside_region = step_norm < 0.99 * radius;
@@ -293,7 +300,7 @@ pub fn solve(
                 *value = trial_rows.values[i] - jd;
             }
             if let Some(soc) =
-                solve_subproblem(nlp, &x, &corrected, &hessian, radius, penalty, lo, hi)
+                solve_subproblem(nlp, &x, &corrected, &hessian, radius, &scaling, penalty, lo, hi)
             {
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
                 let soc_rows = nlp.rows(&soc_trial);
@@ -310,7 +317,6 @@ pub fn solve(
         }
         let trial_objective = dot(&c, &trial);
         let trial_violation = violation_of(&trial_rows);
-        if std::env::var_os("QP_DEBUG").is_some() { let at: Vec<usize> = step.d.iter().enumerate().filter(|(_, v)| v.abs() > 0.95 * radius).map(|(i, _)| i).collect(); eprintln!("at TR: {at:?}"); eprintln!("it {iteration} obj {objective:.6} viol {violation:.2e} tviol {trial_violation:.2e} pred {model_decrease:.2e} ratio {ratio:.3} r {radius:.2e} step {step_norm:.2e} mu {penalty:.1e} slack {:.1e} rows {}", step.slack, step.row_multipliers.len()); }
         // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so only
         // the constraint curvature enters). Rejected steps carry curvature information too.
         let mut y = vec![0.0; n];
@@ -341,25 +347,26 @@ pub fn solve(
                 .lagrangian_hessian(&x, &step.row_multipliers)
                 .filter(|h| h.iter().all(|v| v.is_finite()))
             {
-                if std::env::var_os("QP_DEBUG").is_some() { let mx = (0..n).map(|i| exact[i*n+i]).fold(0.0f64, f64::max); eprintln!("H diag max {mx:.3e}"); }
                 hessian = DenseSym::from_dense(n, exact, hessian_floor);
             }
             store_multipliers(&mut multipliers, &step.row_multipliers);
-            if ratio > expand && step_norm > 0.9 * radius {
+            if ratio > 0.75 && step_norm > 0.9 * radius {
                 radius = (radius * 2.0).min(settings.max_radius);
             }
-            let relative_change = (objective - trial_objective).abs() / (1.0 + objective.abs());
-            if trial_violation <= settings.feasibility_tol
-                && relative_change < settings.optimality_tol
-                && violation <= settings.feasibility_tol
-            {
-                stalls += 1;
-                if stalls >= 3 {
+            // Converged when the last few accepted feasible steps together barely moved the
+            // objective (the tail of a trust-region SQP on many sampled constraints is slow).
+            if trial_violation <= settings.feasibility_tol {
+                history.push(trial_objective);
+            } else {
+                history.clear();
+            }
+            if history.len() > STALL_WINDOW {
+                let then = history[history.len() - 1 - STALL_WINDOW];
+                let change = (then - trial_objective).abs() / (1.0 + then.abs());
+                if change < settings.optimality_tol * STALL_WINDOW as f64 {
                     status = SqpStatus::Converged;
                     break;
                 }
-            } else {
-                stalls = 0;
             }
         } else {
             radius = 0.25 * step_norm.min(radius);
@@ -382,6 +389,32 @@ pub fn solve(
         violation,
         multipliers,
     }
+}
+
+/// Per-variable trust-region scaling: variables that move the near-active constraints strongly
+/// get a proportionally smaller box, so that one sensitive variable does not cap every step.
+fn region_scaling(rows: &Rows, n: usize) -> Vec<f64> {
+    let mut norms = vec![0.0_f64; n];
+    for (i, &g) in rows.values.iter().enumerate() {
+        if g < -0.2 {
+            continue;
+        }
+        for &(j, v) in rows.gradient(i) {
+            if j < n {
+                norms[j] = norms[j].max(v.abs());
+            }
+        }
+    }
+    let mut sorted: Vec<f64> = norms.iter().copied().filter(|v| *v > 0.0).collect();
+    if sorted.is_empty() {
+        return vec![1.0; n];
+    }
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    norms
+        .iter()
+        .map(|&c| if c > 0.0 { (median / c).clamp(0.05, 20.0) } else { 20.0 })
+        .collect()
 }
 
 fn store_multipliers(all: &mut [f64], sparse: &[(usize, f64)]) {
@@ -407,6 +440,7 @@ fn solve_subproblem(
     rows: &Rows,
     hessian: &DenseSym,
     radius: f64,
+    scaling: &[f64],
     penalty: f64,
     lo: &[f64],
     hi: &[f64],
@@ -431,7 +465,11 @@ fn solve_subproblem(
     // Nonlinear rows that can become active within the trust region.
     for (i, &g) in rows.values.iter().enumerate() {
         let grad = rows.gradient(i);
-        let reach: f64 = grad.iter().map(|(_, v)| v.abs()).sum::<f64>() * radius;
+        let reach: f64 = grad
+            .iter()
+            .map(|&(j, v)| v.abs() * scaling.get(j).copied().unwrap_or(1.0))
+            .sum::<f64>()
+            * radius;
         if g + reach < -1e-9 {
             continue;
         }
@@ -448,8 +486,9 @@ fn solve_subproblem(
     }
     // Bounds with the trust region.
     for j in 0..n {
-        let upper = (hi[j] - x[j]).min(radius).max(0.0);
-        let lower = (lo[j] - x[j]).max(-radius).min(0.0);
+        let r = radius * scaling[j];
+        let upper = (hi[j] - x[j]).min(r).max(0.0);
+        let lower = (lo[j] - x[j]).max(-r).min(0.0);
         push_row(&mut std::iter::once((j, 1.0)), upper);
         push_row(&mut std::iter::once((j, -1.0)), -lower);
     }
@@ -473,10 +512,7 @@ fn solve_subproblem(
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        other => {
-            if std::env::var_os("QP_DEBUG").is_some() { eprintln!("QP status {other:?} m={m}"); }
-            return None;
-        }
+        _ => return None,
     }
     let sol = &solver.solution;
     let d = sol.x[..n].to_vec();

@@ -101,6 +101,23 @@ impl Motion {
         Self::new(&free)
     }
 
+    /// The septic smoothstep `35s⁴ − 84s⁵ + 70s⁶ − 20s⁷` sampled at the Greville abscissae: the
+    /// lowest-order polynomial with first three derivatives zero at both ends, a good starting shape for
+    /// any number of control points (an evenly spread profile crams the acceleration into the
+    /// pinned ends as the count grows).
+    pub fn smoothstep(free_count: usize) -> Self {
+        let template = Self::uniform(free_count);
+        let greville = template.basis.greville();
+        let free: Vec<f64> = greville[MOTION_PINNED..greville.len() - MOTION_PINNED]
+            .iter()
+            .map(|&s| {
+                let s2 = s * s;
+                s2 * s2 * (35.0 - 84.0 * s + 70.0 * s2 - 20.0 * s2 * s)
+            })
+            .collect();
+        Self::new(&free)
+    }
+
     /// All control points, pinned ones included.
     pub fn control(&self) -> &[f64] {
         &self.control
