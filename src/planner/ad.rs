@@ -368,8 +368,18 @@ mod tests {
         let j = Jet2::atan2(ja, jb) * (ja / jb).asin() + jb.sqrt().cos();
         let reference = jet_of(combined, t0);
         assert!((j.v - reference.v).abs() < 1e-9);
-        assert!((j.d1 - reference.d1).abs() < 1e-5, "{} {}", j.d1, reference.d1);
-        assert!((j.d2 - reference.d2).abs() < 1e-3, "{} {}", j.d2, reference.d2);
+        assert!(
+            (j.d1 - reference.d1).abs() < 1e-5,
+            "{} {}",
+            j.d1,
+            reference.d1
+        );
+        assert!(
+            (j.d2 - reference.d2).abs() < 1e-3,
+            "{} {}",
+            j.d2,
+            reference.d2
+        );
     }
 
     #[test]

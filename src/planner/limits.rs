@@ -106,7 +106,11 @@ pub fn dynamic_rows<S: Scalar>(vehicle: &Vehicle, jets: &FlatJets<S>) -> [S; DYN
 
 /// Clearance row `(radius − signed_distance)/1 m` for the vehicle centre at `position`.
 pub fn clearance_row<S: Scalar>(collider: &Collider, position: &[S; 3], radius_m: f64) -> S {
-    let p = [position[0].value(), position[1].value(), position[2].value()];
+    let p = [
+        position[0].value(),
+        position[1].value(),
+        position[2].value(),
+    ];
     let c = collider.clearance(p);
     let g = c.gradient.map(|v| -v);
     S::chain(radius_m - c.distance_m, position, &g)

@@ -17,5 +17,5 @@ pub mod verify;
 
 pub use model::Vehicle;
 pub use problem::{Problem, SegmentSpec, Workspace};
-pub use trajectory::{Motion, Path, Sample, Segment, Trajectory};
 pub use solve::{plan, Control, Plan, PlanSettings, PlanStatus, Progress};
+pub use trajectory::{Motion, Path, Sample, Segment, Trajectory};

@@ -320,7 +320,11 @@ impl<'a> SegmentNlp<'a> {
         let jets = compose(&path, &motion, duration);
         let mut duals = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
         duals.extend(dynamic_rows(&self.problem.vehicle, &jets));
-        let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
+        let position = [
+            jets.position[0][0],
+            jets.position[1][0],
+            jets.position[2][0],
+        ];
         for collider in &self.colliders {
             duals.push(clearance_row(
                 collider,
@@ -371,7 +375,6 @@ impl<'a> SegmentNlp<'a> {
             }
         }
     }
-
 }
 
 impl Nlp for SegmentNlp<'_> {
@@ -432,8 +435,7 @@ impl Nlp for SegmentNlp<'_> {
                 }
                 let g1 = weighted(&duals2);
                 for (row, &(k, vr)) in active.iter().enumerate() {
-                    local[(row, col)] =
-                        (g1[k] - g0[k]) / step * self.layout.scale[vr];
+                    local[(row, col)] = (g1[k] - g0[k]) / step * self.layout.scale[vr];
                 }
             }
             for (r, &(_, vr)) in active.iter().enumerate() {
@@ -481,7 +483,11 @@ pub fn sample_limit_values(
     let path = segment.path.derivatives(motion[0]);
     let jets = compose(&path, &motion, segment.duration_s);
     let dynamic = dynamic_rows(vehicle, &jets);
-    let position = [jets.position[0][0], jets.position[1][0], jets.position[2][0]];
+    let position = [
+        jets.position[0][0],
+        jets.position[1][0],
+        jets.position[2][0],
+    ];
     let clearance = colliders
         .iter()
         .map(|c| clearance_row::<f64>(c, &position, radius_m))
@@ -494,7 +500,6 @@ pub fn uniform_grid(n: usize) -> Vec<f64> {
     let n = n.max(2);
     (0..n).map(|j| j as f64 / (n - 1) as f64).collect()
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -36,10 +36,8 @@ pub fn candidate_paths(problem: &Problem, spec: &SegmentSpec, max_routes: usize)
     let mut nodes: Vec<P2> = vec![[start[0], start[1]], [goal[0], goal[1]]];
     for poly in &polygons {
         for &v in poly {
-            let inside_ws = v[0] >= ws.min[0]
-                && v[0] <= ws.max[0]
-                && v[1] >= ws.min[1]
-                && v[1] <= ws.max[1];
+            let inside_ws =
+                v[0] >= ws.min[0] && v[0] <= ws.max[0] && v[1] >= ws.min[1] && v[1] <= ws.max[1];
             if inside_ws && !polygons.iter().any(|p| strictly_inside(p, v)) {
                 nodes.push(v);
             }
@@ -122,7 +120,9 @@ fn signature(polygons: &[Vec<P2>], route: &[P2]) -> Vec<i32> {
     polygons
         .iter()
         .map(|poly| {
-            let c = poly.iter().fold([0.0, 0.0], |acc, v| [acc[0] + v[0], acc[1] + v[1]]);
+            let c = poly
+                .iter()
+                .fold([0.0, 0.0], |acc, v| [acc[0] + v[0], acc[1] + v[1]]);
             let c = [c[0] / poly.len() as f64, c[1] / poly.len() as f64];
             let mut count = 0;
             for w in route.windows(2) {
@@ -234,8 +234,7 @@ fn yen_k_shortest(
                 }
             }
             let banned_nodes: HashSet<usize> = root[..i].iter().copied().collect();
-            if let Some((_, tail)) =
-                dijkstra(adjacency, spur, target, &banned_nodes, &banned_edges)
+            if let Some((_, tail)) = dijkstra(adjacency, spur, target, &banned_nodes, &banned_edges)
             {
                 let mut total = root[..i].to_vec();
                 total.extend(tail);

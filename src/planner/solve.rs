@@ -285,7 +285,12 @@ fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
     let last = control[control.len() - 1];
     let length: f64 = control
         .windows(2)
-        .map(|w| (0..3).map(|c| (w[1][c] - w[0][c]).powi(2)).sum::<f64>().sqrt())
+        .map(|w| {
+            (0..3)
+                .map(|c| (w[1][c] - w[0][c]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .sum();
     let chord = (0..3)
         .map(|c| (last[c] - first[c]).powi(2))
@@ -365,12 +370,17 @@ fn solve_route(
     let mut binding: Vec<LimitKind> = outcomes.iter().flat_map(|o| o.binding.clone()).collect();
     binding.sort();
     binding.dedup();
-    let dense = outcomes
+    // Each segment was checked densely on its own time axis; the whole is their union.
+    let mut offset = 0.0;
+    let parts: Vec<(f64, Verification)> = outcomes
         .iter()
-        .map(|o| o.verification.samples)
-        .sum::<usize>()
-        .max(2);
-    let verification = verify(problem, &trajectory, dense, &settings.tolerances);
+        .map(|o| {
+            let part = (offset, o.verification.clone());
+            offset += o.segment.duration_s;
+            part
+        })
+        .collect();
+    let verification = Verification::merge(&parts);
     let status = if status == PlanStatus::Converged && !verification.holds {
         PlanStatus::NotVerified
     } else {

@@ -161,10 +161,7 @@ impl BSplineBasis {
             }
             factor *= (p - k) as f64;
         }
-        BasisValues {
-            first: span - p,
-            d,
-        }
+        BasisValues { first: span - p, d }
     }
 }
 
@@ -209,7 +206,9 @@ mod tests {
     }
 
     fn test_control(n: usize) -> Vec<f64> {
-        (0..n).map(|i| ((i * 7 + 3) % 11) as f64 * 0.3 - 1.0).collect()
+        (0..n)
+            .map(|i| ((i * 7 + 3) % 11) as f64 * 0.3 - 1.0)
+            .collect()
     }
 
     #[test]
@@ -242,7 +241,10 @@ mod tests {
             assert!((sum - 1.0).abs() < 1e-12);
             for order in 1..=MAX_DERIV {
                 let dsum: f64 = b.d[order].iter().sum();
-                assert!(dsum.abs() < 1e-6 * 15f64.powi(order as i32), "order {order}: {dsum}");
+                assert!(
+                    dsum.abs() < 1e-6 * 15f64.powi(order as i32),
+                    "order {order}: {dsum}"
+                );
             }
             assert!(b.first + SUPPORT <= 15);
             // Each active function must agree with the independent evaluation.

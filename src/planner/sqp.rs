@@ -244,7 +244,9 @@ pub fn solve(
         iteration += 1;
 
         let scaling = region_scaling(&rows, n);
-        let Some(step) = solve_subproblem(nlp, &x, &rows, &hessian, radius, &scaling, penalty, lo, hi) else {
+        let Some(step) =
+            solve_subproblem(nlp, &x, &rows, &hessian, radius, &scaling, penalty, lo, hi)
+        else {
             // Try a smaller region once before giving up.
             radius *= 0.1;
             if radius < 1e-10 {
@@ -267,7 +269,8 @@ pub fn solve(
             penalty = (penalty * 10.0).min(MAX_PENALTY);
             continue;
         }
-        let converged_model = model_decrease <= settings.optimality_tol * (1.0 + objective.abs());
+        let converged_model =
+            model_decrease <= 1e-3 * settings.optimality_tol * (1.0 + objective.abs());
         // With the largest penalty, a step that cannot lower the linearised violation means the
         // iterate is a stationary point of the infeasibility.
         let stuck_infeasible = penalty >= MAX_PENALTY
@@ -275,11 +278,17 @@ pub fn solve(
             && step.slack >= violation - 1e-9 * (1.0 + violation);
         if converged_model || step_norm < 1e-10 || stuck_infeasible {
             store_multipliers(&mut multipliers, &step.row_multipliers);
-            status = if violation <= settings.feasibility_tol {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::Infeasible
-            };
+            if violation <= settings.feasibility_tol {
+                status = SqpStatus::Converged;
+                break;
+            }
+            if !stuck_infeasible && penalty < MAX_PENALTY {
+                // Nothing left to gain in the objective but still slightly infeasible: weigh
+                // feasibility more and go on.
+                penalty = (penalty * 10.0).min(MAX_PENALTY);
+                continue;
+            }
+            status = SqpStatus::Infeasible;
             break;
         }
 
@@ -299,9 +308,9 @@ pub fn solve(
                 let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * d[j]).sum();
                 *value = trial_rows.values[i] - jd;
             }
-            if let Some(soc) =
-                solve_subproblem(nlp, &x, &corrected, &hessian, radius, &scaling, penalty, lo, hi)
-            {
+            if let Some(soc) = solve_subproblem(
+                nlp, &x, &corrected, &hessian, radius, &scaling, penalty, lo, hi,
+            ) {
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
                 let soc_rows = nlp.rows(&soc_trial);
                 let soc_ratio = (merit(objective, violation)
@@ -413,7 +422,13 @@ fn region_scaling(rows: &Rows, n: usize) -> Vec<f64> {
     let median = sorted[sorted.len() / 2];
     norms
         .iter()
-        .map(|&c| if c > 0.0 { (median / c).clamp(0.05, 20.0) } else { 20.0 })
+        .map(|&c| {
+            if c > 0.0 {
+                (median / c).clamp(0.05, 20.0)
+            } else {
+                20.0
+            }
+        })
         .collect()
 }
 
@@ -679,7 +694,10 @@ mod tests {
         );
         assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
         let s = -std::f64::consts::FRAC_1_SQRT_2;
-        assert!((r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5, "{r:?}");
+        assert!(
+            (r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5,
+            "{r:?}"
+        );
     }
 
     #[test]
@@ -694,7 +712,11 @@ mod tests {
             &mut |_| {},
         );
         assert_eq!(r.status, SqpStatus::Converged);
-        assert!(r.x[0].abs() < 1e-6 && (r.x[1] + 1.0).abs() < 1e-5, "{:?}", r.x);
+        assert!(
+            r.x[0].abs() < 1e-6 && (r.x[1] + 1.0).abs() < 1e-5,
+            "{:?}",
+            r.x
+        );
     }
 
     #[test]

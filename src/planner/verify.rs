@@ -70,6 +70,36 @@ impl Verification {
             .fold(0.0_f64, f64::max)
     }
 
+    /// Combines the checks of consecutive segments; `offsets_s[i]` is the start time of part i.
+    pub fn merge(parts: &[(f64, Verification)]) -> Verification {
+        let mut merged = Verification {
+            samples: 0,
+            holds: true,
+            worst: Vec::new(),
+            failures_t_s: Vec::new(),
+        };
+        for (offset, part) in parts {
+            merged.samples += part.samples;
+            merged.holds &= part.holds;
+            merged
+                .failures_t_s
+                .extend(part.failures_t_s.iter().map(|t| t + offset));
+            for e in &part.worst {
+                let shifted = Excess {
+                    t_s: e.t_s + offset,
+                    ..*e
+                };
+                match merged.worst.iter_mut().find(|w| w.limit == e.limit) {
+                    Some(w) if e.relative > w.relative => *w = shifted,
+                    Some(_) => {}
+                    None => merged.worst.push(shifted),
+                }
+            }
+        }
+        merged.worst.sort_by_key(|e| e.limit);
+        merged
+    }
+
     /// The limit with the largest relative excess.
     pub fn worst_limit(&self) -> Option<Excess> {
         self.worst
@@ -86,7 +116,11 @@ struct Tracker {
 impl Tracker {
     /// Records one value; returns whether it exceeds the tolerance (NaN counts as a failure).
     fn record(&mut self, limit: LimitKind, t_s: f64, excess: f64, size: f64, tol: f64) -> bool {
-        let excess = if excess.is_nan() { f64::INFINITY } else { excess };
+        let excess = if excess.is_nan() {
+            f64::INFINITY
+        } else {
+            excess
+        };
         let e = Excess {
             limit,
             t_s,
