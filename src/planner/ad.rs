@@ -146,24 +146,26 @@ impl<const N: usize> Sub for Dual<N> {
 }
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
-    fn mul(self, o: Self) -> Self {
-        let mut d = [0.0; N];
+    #[inline]
+    fn mul(mut self, o: Self) -> Self {
         for k in 0..N {
-            d[k] = self.d[k] * o.v + self.v * o.d[k];
+            self.d[k] = self.d[k] * o.v + self.v * o.d[k];
         }
-        Self { v: self.v * o.v, d }
+        self.v *= o.v;
+        self
     }
 }
 impl<const N: usize> Div for Dual<N> {
     type Output = Self;
-    fn div(self, o: Self) -> Self {
+    #[inline]
+    fn div(mut self, o: Self) -> Self {
         let q = self.v / o.v;
         let inv = 1.0 / o.v;
-        let mut d = [0.0; N];
         for k in 0..N {
-            d[k] = (self.d[k] - q * o.d[k]) * inv;
+            self.d[k] = (self.d[k] - q * o.d[k]) * inv;
         }
-        Self { v: q, d }
+        self.v = q;
+        self
     }
 }
 impl<const N: usize> Neg for Dual<N> {

@@ -277,42 +277,55 @@ impl<'a> SegmentNlp<'a> {
         // Motion profile with its local variables.
         let mb = segment.motion.basis().eval(s);
         let motion_ctrl = segment.motion.control();
-        let mut motion_d: [D; SUPPORT] = [D::cst(0.0); SUPPORT];
-        for (j, md) in motion_d.iter_mut().enumerate() {
-            let idx = mb.first + j;
-            *md = match l.motion_var[idx] {
-                Some(v) => {
-                    slot_var[MOTION_SLOT + j] = Some(v);
-                    D::variable(motion_ctrl[idx], MOTION_SLOT + j)
-                }
-                None => D::cst(motion_ctrl[idx]),
-            };
+        // Built directly rather than through dual arithmetic: each derivative of a spline is
+        // linear in its control points, so its gradient is the basis row itself.
+        let mut motion_is_var = [false; SUPPORT];
+        for (j, is_var) in motion_is_var.iter_mut().enumerate() {
+            if let Some(v) = l.motion_var[mb.first + j] {
+                slot_var[MOTION_SLOT + j] = Some(v);
+                *is_var = true;
+            }
         }
         let motion: [D; 5] = std::array::from_fn(|k| {
-            (0..SUPPORT).fold(D::cst(0.0), |acc, j| acc + motion_d[j] * mb.d[k][j])
+            let mut out = D::cst(0.0);
+            for j in 0..SUPPORT {
+                out.v += mb.d[k][j] * motion_ctrl[mb.first + j];
+                if motion_is_var[j] {
+                    out.d[MOTION_SLOT + j] = mb.d[k][j];
+                }
+            }
+            out
         });
         // Path at λ(s), with its local variables and its dependence on λ.
         let lambda = motion[0];
         let pb = segment.path.basis().eval(lambda.v);
         let path_ctrl = segment.path.control();
-        let mut ctrl: [[D; 4]; SUPPORT] = [[D::cst(0.0); 4]; SUPPORT];
-        for (j, row) in ctrl.iter_mut().enumerate() {
-            let idx = pb.first + j;
-            for (c, entry) in row.iter_mut().enumerate() {
-                *entry = match l.path_var[idx][c] {
-                    Some(v) => {
-                        slot_var[4 * j + c] = Some(v);
-                        D::variable(path_ctrl[idx][c], 4 * j + c)
-                    }
-                    None => D::cst(path_ctrl[idx][c]),
-                };
+        let mut path_is_var = [[false; 4]; SUPPORT];
+        for (j, row) in path_is_var.iter_mut().enumerate() {
+            for (c, is_var) in row.iter_mut().enumerate() {
+                if let Some(v) = l.path_var[pb.first + j][c] {
+                    slot_var[4 * j + c] = Some(v);
+                    *is_var = true;
+                }
             }
         }
         let path: [[D; 4]; 5] = std::array::from_fn(|k| {
             std::array::from_fn(|c| {
-                let linear = (0..SUPPORT).fold(D::cst(0.0), |acc, j| acc + ctrl[j][c] * pb.d[k][j]);
-                let slope: f64 = (0..SUPPORT).map(|j| pb.d[k + 1][j] * ctrl[j][c].v).sum();
-                linear + D::chain(0.0, &[lambda], &[slope])
+                let mut out = D::cst(0.0);
+                let mut slope = 0.0;
+                for j in 0..SUPPORT {
+                    let p = path_ctrl[pb.first + j][c];
+                    out.v += pb.d[k][j] * p;
+                    slope += pb.d[k + 1][j] * p;
+                    if path_is_var[j][c] {
+                        out.d[4 * j + c] = pb.d[k][j];
+                    }
+                }
+                // dP⁽ᵏ⁾/dλ = P⁽ᵏ⁺¹⁾, chained through λ's dependence on the motion points.
+                for j in 0..SUPPORT {
+                    out.d[MOTION_SLOT + j] += slope * lambda.d[MOTION_SLOT + j];
+                }
+                out
             })
         });
         slot_var[DURATION_SLOT] = Some(l.duration_var);

@@ -1,0 +1,130 @@
+//! The paper's example scenes: each must converge, hold every limit on the dense re-check, and
+//! reach the figure the reference (CasADi + IPOPT on the same model) reached.
+//!
+//! The bounds are the acceptance figures; the comments give what this planner reaches.
+
+use quadplan::planner::limits::LimitKind;
+use quadplan::planner::{plan, Control, Plan, PlanStatus};
+
+fn solve(scene: &str) -> Plan {
+    let path = format!("{}/scenes/{scene}.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = match quadplan::scene::load(&path) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    plan(
+        scene.problem(),
+        scene.plan_settings(),
+        None,
+        Control::default(),
+    )
+}
+
+/// Checks what every example must satisfy, independently of the planner's own verdict: the
+/// trajectory sampled every 10 ms (as the CLI's CSV) holds the limits within the checker's
+/// tolerances.
+fn assert_verified(plan: &Plan, max_duration_s: f64) {
+    assert_eq!(
+        plan.status,
+        PlanStatus::Converged,
+        "{:?}",
+        plan.verification
+    );
+    assert!(plan.verification.holds, "{:?}", plan.verification);
+    assert!(plan.verification.samples >= 10 * 60);
+    let t = plan.trajectory.duration_s();
+    assert!(t <= max_duration_s, "T = {t:.4} s > {max_duration_s} s");
+    let vehicle = &plan.trajectory.vehicle;
+    for s in plan.trajectory.sample_every(0.01) {
+        for w in s.rotor_speed_radps() {
+            assert!(
+                w <= vehicle.rotor_speed_max_radps * 1.001,
+                "w = {w} at {}",
+                s.t_s
+            );
+            assert!(
+                w >= vehicle.rotor_speed_min_radps * 0.999,
+                "w = {w} at {}",
+                s.t_s
+            );
+        }
+        for tau in s.torque_nm {
+            assert!(tau.abs() <= vehicle.torque_max_nm * 1.001);
+        }
+        let limit = 10f64.to_radians() + 0.01f64.to_radians();
+        for a in s.attitude_rad {
+            assert!(a.abs() <= limit, "angle {a} at {}", s.t_s);
+        }
+    }
+}
+
+#[test]
+fn example1_free_path_paper_sizes() {
+    // Reaches 5.933 s (paper 6.25 s, reference 5.93 s).
+    let plan = solve("example1");
+    assert_verified(&plan, 5.95);
+    assert!(plan
+        .binding
+        .iter()
+        .any(|l| matches!(l, LimitKind::RotorSpeedMax { .. })));
+}
+
+#[test]
+fn example2_imposed_line_paper_sizes() {
+    // Reaches 6.870 s (paper 7.22 s, reference 6.87 s).
+    let plan = solve("example2");
+    assert_verified(&plan, 6.90);
+}
+
+#[test]
+fn example2_fine_within_three_percent_of_the_true_minimum() {
+    // True minimum 5.755 s; reaches 5.887 s (+2.3 %).
+    let plan = solve("example2-fine");
+    assert_verified(&plan, 5.755 * 1.03);
+}
+
+#[test]
+fn example3_shortest_path_resting_at_corners() {
+    // Reaches 12.961 s over four legs (reference 12.96 s, paper 19.41 s).
+    let plan = solve("example3-shortest");
+    assert_verified(&plan, 12.965);
+    assert_eq!(plan.trajectory.segments.len(), 4);
+    // The vehicle rests at every corner.
+    let mut t = 0.0;
+    for segment in &plan.trajectory.segments[..3] {
+        t += segment.duration_s;
+        assert!(plan.trajectory.sample(t).speed_mps() < 1e-9);
+    }
+}
+
+#[test]
+fn example3_shortest_fine_within_three_percent() {
+    // True minimum 12.247 s; reaches 12.410 s (+1.3 %).
+    let plan = solve("example3-shortest-fine");
+    assert_verified(&plan, 12.247 * 1.03);
+}
+
+#[test]
+fn example3_free_path_finds_the_better_route() {
+    // The straight-line start gives the corridor between A and B; the route search finds the
+    // one west of A and north of C. Reaches 6.291 s (reference 6.30 s, paper 10.57 s).
+    let plan = solve("example3-free");
+    assert_verified(&plan, 6.30);
+    assert!(plan.routes_tried >= 2);
+    for s in plan.trajectory.sample_every(0.01) {
+        assert!((s.position_m[2] - 5.0).abs() < 1e-9, "fixed altitude");
+    }
+}
+
+#[test]
+fn torque_limit_binds_when_lowered() {
+    let plan = solve("torque-limited");
+    assert_verified(&plan, 60.0);
+    assert!(
+        plan.binding
+            .iter()
+            .any(|l| matches!(l, LimitKind::RotorTorque { .. })),
+        "{:?}",
+        plan.binding
+    );
+}
