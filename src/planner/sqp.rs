@@ -517,6 +517,7 @@ fn solve_subproblem(
         .verbose(false)
         .presolve_enable(false)
         .max_iter(100)
+        .iterative_refinement_enable(false)
         .tol_gap_abs(1e-9)
         .tol_gap_rel(1e-8)
         .tol_feas(1e-9)
