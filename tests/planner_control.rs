@@ -1,0 +1,119 @@
+//! Observing and cancelling a solve from another thread, warm starts and infeasible problems.
+
+use quadplan::planner::obstacles::Obstacle;
+use quadplan::planner::{
+    plan, Control, Path, PlanSettings, PlanStatus, Problem, SegmentSpec, Vehicle, Workspace,
+};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+fn straight_problem(motion_free: usize, imposed: bool) -> Problem {
+    let path = Path::straight([1.0, 1.0, 0.0, 0.0], [12.0, 6.0, 9.0, 0.0], 11).unwrap();
+    Problem {
+        vehicle: Vehicle::default(),
+        workspace: Workspace {
+            min: [0.0; 3],
+            max: [14.0; 3],
+        },
+        obstacles: Vec::new(),
+        vehicle_radius_m: 0.3,
+        fixed_altitude_m: None,
+        segments: vec![SegmentSpec {
+            path,
+            pinned: vec![false; 11],
+            imposed,
+            yaw_free: true,
+            motion_free,
+        }],
+        samples: 60,
+    }
+}
+
+#[test]
+fn every_iterate_is_observed_and_durations_improve() {
+    let problem = straight_problem(4, true);
+    let seen = Mutex::new(Vec::new());
+    let observer = |p: &quadplan::planner::Progress| {
+        if let Ok(mut s) = seen.lock() {
+            s.push((p.iteration, p.state.duration_s, p.violation));
+        }
+    };
+    let result = plan(
+        &problem,
+        &PlanSettings::default(),
+        None,
+        Control {
+            cancel: None,
+            observer: Some(&observer),
+        },
+    );
+    assert_eq!(result.status, PlanStatus::Converged);
+    let seen = seen.into_inner().unwrap();
+    assert!(seen.len() >= result.iterations, "{} < {}", seen.len(), result.iterations);
+    let first = seen.first().unwrap().1;
+    assert!(result.trajectory.duration_s() < first, "the solve shortened T");
+}
+
+#[test]
+fn a_solve_can_be_cancelled_from_another_thread() {
+    let problem = straight_problem(9, false);
+    let cancel = AtomicBool::new(false);
+    let calls = AtomicUsize::new(0);
+    let observer = |_: &quadplan::planner::Progress| {
+        // Cancel once the solve is under way, as the editor does when the user edits.
+        if calls.fetch_add(1, Ordering::SeqCst) == 3 {
+            cancel.store(true, Ordering::SeqCst);
+        }
+    };
+    let result = std::thread::scope(|scope| {
+        scope
+            .spawn(|| {
+                plan(
+                    &problem,
+                    &PlanSettings::default(),
+                    None,
+                    Control {
+                        cancel: Some(&cancel),
+                        observer: Some(&observer),
+                    },
+                )
+            })
+            .join()
+            .unwrap()
+    });
+    assert_eq!(result.status, PlanStatus::Cancelled);
+    assert!(result.iterations < 20, "stopped early: {}", result.iterations);
+}
+
+#[test]
+fn a_warm_start_converges_from_the_previous_solution() {
+    let problem = straight_problem(6, true);
+    let settings = PlanSettings::default();
+    let cold = plan(&problem, &settings, None, Control::default());
+    assert_eq!(cold.status, PlanStatus::Converged);
+    let warm = plan(&problem, &settings, Some(&cold.trajectory), Control::default());
+    assert_eq!(warm.status, PlanStatus::Converged);
+    assert!(warm.iterations <= cold.iterations);
+    assert!((warm.trajectory.duration_s() - cold.trajectory.duration_s()).abs() < 1e-3);
+}
+
+#[test]
+fn an_impossible_clearance_is_reported_infeasible_with_its_limit() {
+    // An imposed line through a sphere: no motion profile can keep clear of it.
+    let mut problem = straight_problem(2, true);
+    problem.obstacles = vec![Obstacle::Sphere {
+        center: [6.5, 3.5, 4.5],
+        radius: 1.0,
+    }];
+    let result = plan(&problem, &PlanSettings::default(), None, Control::default());
+    assert_eq!(result.status, PlanStatus::Infeasible);
+    assert!(!result.verification.holds);
+    assert!(
+        result.binding.iter().any(|l| matches!(
+            l,
+            quadplan::planner::limits::LimitKind::Clearance { obstacle: 0 }
+        )),
+        "{:?}",
+        result.binding
+    );
+}
