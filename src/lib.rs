@@ -1,3 +1,7 @@
 //! quadplan
+pub mod cli;
+pub mod draw;
+pub mod export;
 pub mod planner;
 pub mod render;
+pub mod scene;

@@ -319,9 +319,9 @@ mod tests {
         let vehicle = Vehicle::default();
         let a = vehicle.mixing();
         let b = vehicle.mixing_inverse();
-        for i in 0..4 {
+        for (i, row) in a.iter().enumerate() {
             for j in 0..4 {
-                let v: f64 = (0..4).map(|k| a[i][k] * b[k][j]).sum();
+                let v: f64 = row.iter().zip(&b).map(|(aik, bk)| aik * bk[j]).sum();
                 let expected = if i == j { 1.0 } else { 0.0 };
                 assert!((v - expected).abs() < 1e-12, "({i},{j}) = {v}");
             }

@@ -69,7 +69,7 @@ impl Obstacle {
                 }
             }
             Obstacle::Sphere { center, radius } => {
-                if !finite(center) || !(radius.is_finite() && *radius > 0.0) {
+                if !(finite(center) && radius.is_finite() && *radius > 0.0) {
                     return Err("sphere needs a finite center and a positive radius".into());
                 }
             }
@@ -79,7 +79,7 @@ impl Obstacle {
                 z_min,
                 z_max,
             } => {
-                if !finite(center_xy) || !(radius.is_finite() && *radius > 0.0) {
+                if !(finite(center_xy) && radius.is_finite() && *radius > 0.0) {
                     return Err("cylinder needs a finite center_xy and a positive radius".into());
                 }
                 if !(z_min.is_finite() && z_max.is_finite() && z_max > z_min) {

@@ -332,7 +332,7 @@ mod tests {
     #[test]
     fn signatures_tell_sides_apart() {
         let square = vec![[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]];
-        let below = signature(&[square.clone()], &[[0.0, 0.0], [3.0, 0.0]]);
+        let below = signature(std::slice::from_ref(&square), &[[0.0, 0.0], [3.0, 0.0]]);
         let above = signature(&[square], &[[0.0, 0.0], [0.0, 3.0], [3.0, 3.0], [3.0, 0.0]]);
         assert_ne!(below, above);
     }

@@ -313,14 +313,21 @@ fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
     };
     let margin = -0.01;
     let mut grow = 0;
-    while !(worst(&segment) <= margin) && grow < 60 {
+    // NaN counts as infeasible: grow until the worst row is a number at or below the margin.
+    let within = |seg: &Segment| {
+        matches!(
+            worst(seg).partial_cmp(&margin),
+            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+        )
+    };
+    while !within(&segment) && grow < 60 {
         segment.duration_s *= 1.25;
         grow += 1;
     }
     for _ in 0..30 {
         let mut shorter = segment.clone();
         shorter.duration_s /= 1.1;
-        if worst(&shorter) <= margin {
+        if within(&shorter) {
             segment = shorter;
         } else {
             break;
