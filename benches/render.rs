@@ -7,9 +7,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use glam::Vec2;
 use quadplan::render::samples::{example3_scene, stress_scene};
-use quadplan::render::{
-    Camera, FrameBuilder, HeadlessContext, OffscreenRenderer, RenderStyle,
-};
+use quadplan::render::{Camera, FrameBuilder, HeadlessContext, OffscreenRenderer, RenderStyle};
 
 fn frames(c: &mut Criterion) {
     let context = match HeadlessContext::new() {

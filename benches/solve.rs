@@ -23,7 +23,9 @@ fn load(name: &str) -> (Problem, PlanSettings) {
 
 fn cold(c: &mut Criterion) {
     let mut group = c.benchmark_group("cold");
-    group.sample_size(10).warm_up_time(Duration::from_millis(500));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
     for name in ["example1", "example2", "example3-shortest", "example1-fine"] {
         let (problem, settings) = load(name);
         group.bench_function(name, |b| {
@@ -44,7 +46,9 @@ fn warm(c: &mut Criterion) {
     spec.path = quadplan::planner::Path::new(control).expect("same size as before");
     spec.pinned[5] = true;
     let mut group = c.benchmark_group("warm");
-    group.sample_size(10).warm_up_time(Duration::from_millis(500));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
     group.bench_function("example1 control point moved 0.5 m", |b| {
         b.iter(|| plan(&moved, &settings, Some(&solved), Control::default()))
     });
@@ -54,7 +58,9 @@ fn warm(c: &mut Criterion) {
 fn scaling(c: &mut Criterion) {
     let (base, settings) = load("example2");
     let mut group = c.benchmark_group("scaling");
-    group.sample_size(10).warm_up_time(Duration::from_millis(200));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(200));
     for nm in [2, 8, 16] {
         let mut p = base.clone();
         p.segments[0].motion_free = nm;

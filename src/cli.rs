@@ -1,4 +1,6 @@
-//! The command line: `quadplan solve SCENE [--csv FILE] [--dt 0.01] [--json]`.
+//! The command line: `quadplan solve SCENE [--csv FILE] [--dt 0.01] [--json]` and
+//! `quadplan render SCENE --out FILE.png [--width W] [--height H] [--time S | --ghosts N]
+//! [--camera AZ_DEG,EL_DEG,DIST_M] [--no-solve]`.
 //!
 //! Exit codes: 0 when the plan converged and passed the dense check, 1 when the planner ran but
 //! did not produce a verified solution, 2 for bad input (a scene error, a bad `--dt`, a CSV path
@@ -35,6 +37,37 @@ pub struct Cli {
 pub enum Command {
     /// Plan the trajectory of a scene file and report it.
     Solve(SolveArgs),
+    /// Solve a scene and write a picture of it (PNG), off screen: no display or GPU needed.
+    Render(RenderArgs),
+}
+
+/// Arguments of `quadplan render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// The PNG file to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Show the vehicle at this time in seconds (default: half way).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "ghosts")]
+    pub time: Option<f64>,
+    /// Show this many ghost poses spread over the trajectory instead of one vehicle.
+    #[arg(long, value_name = "N")]
+    pub ghosts: Option<usize>,
+    /// Camera azimuth and elevation in degrees and distance in metres around the workspace
+    /// centre (default: a view that frames the workspace).
+    #[arg(long, value_name = "AZ_DEG,EL_DEG,DIST_M", allow_hyphen_values = true)]
+    pub camera: Option<String>,
+    /// Draw the scene and its initial control polygon without solving.
+    #[arg(long)]
+    pub no_solve: bool,
 }
 
 /// Arguments of `quadplan solve`.
@@ -104,6 +137,77 @@ fn one_line(message: &str) -> String {
 pub fn run(cli: &Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
     match &cli.command {
         Command::Solve(args) => solve(args, out),
+        Command::Render(args) => render(args, out),
+    }
+}
+
+/// `quadplan render`: loads the scene, solves it unless told not to, renders off screen and
+/// writes the PNG (atomically). Prints which adapter and backend drew it.
+pub fn render(args: &RenderArgs, out: &mut dyn Write) -> anyhow::Result<Outcome> {
+    let camera = args.camera.as_deref().map(parse_camera).transpose()?;
+    if let Some(t) = args.time {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--time: must be a finite time in seconds, got {t}");
+        }
+    }
+    let dir = csv_dir(&args.out);
+    if !dir.is_dir() {
+        bail!(
+            "--out {}: directory {} does not exist",
+            args.out.display(),
+            dir.display()
+        );
+    }
+    let scene = scene::load(&args.scene)?;
+    let spec = crate::export::PictureSpec {
+        width: args.width,
+        height: args.height,
+        time_s: args.time,
+        ghosts: args.ghosts.unwrap_or(0),
+        camera,
+    };
+    let exported = crate::export::export_picture(
+        scene.problem(),
+        scene.plan_settings(),
+        !args.no_solve,
+        &spec,
+        &args.out,
+    )?;
+    writeln!(out, "rendered by {}", exported.adapter)?;
+    let verified = match &exported.plan {
+        Some(plan) => {
+            writeln!(
+                out,
+                "{}: {} T = {:.3} s ({} iterations)",
+                scene.display_name(),
+                plan.status,
+                plan.trajectory.duration_s(),
+                plan.iterations
+            )?;
+            plan.status.is_success() && plan.verification.holds
+        }
+        None => true,
+    };
+    writeln!(out, "wrote {}", args.out.display())?;
+    Ok(if verified {
+        Outcome::Verified
+    } else {
+        Outcome::Unverified
+    })
+}
+
+/// Parses `AZ_DEG,EL_DEG,DIST_M` into radians and metres.
+fn parse_camera(text: &str) -> anyhow::Result<[f32; 3]> {
+    let parts: Vec<f32> = text
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--camera {text}: expected AZ_DEG,EL_DEG,DIST_M"))?;
+    match parts.as_slice() {
+        [az, el, dist] if az.is_finite() && el.is_finite() && dist.is_finite() && *dist > 0.0 => {
+            Ok([az.to_radians(), el.to_radians(), *dist])
+        }
+        _ => bail!("--camera {text}: expected three numbers AZ_DEG,EL_DEG,DIST_M with DIST_M > 0"),
     }
 }
 

@@ -49,9 +49,17 @@ fn every_iterate_is_observed_and_durations_improve() {
     );
     assert_eq!(result.status, PlanStatus::Converged);
     let seen = seen.into_inner().unwrap();
-    assert!(seen.len() >= result.iterations, "{} < {}", seen.len(), result.iterations);
+    assert!(
+        seen.len() >= result.iterations,
+        "{} < {}",
+        seen.len(),
+        result.iterations
+    );
     let first = seen.first().unwrap().1;
-    assert!(result.trajectory.duration_s() < first, "the solve shortened T");
+    assert!(
+        result.trajectory.duration_s() < first,
+        "the solve shortened T"
+    );
 }
 
 #[test]
@@ -82,7 +90,11 @@ fn a_solve_can_be_cancelled_from_another_thread() {
             .unwrap()
     });
     assert_eq!(result.status, PlanStatus::Cancelled);
-    assert!(result.iterations < 20, "stopped early: {}", result.iterations);
+    assert!(
+        result.iterations < 20,
+        "stopped early: {}",
+        result.iterations
+    );
 }
 
 #[test]
@@ -91,7 +103,12 @@ fn a_warm_start_converges_from_the_previous_solution() {
     let settings = PlanSettings::default();
     let cold = plan(&problem, &settings, None, Control::default());
     assert_eq!(cold.status, PlanStatus::Converged);
-    let warm = plan(&problem, &settings, Some(&cold.trajectory), Control::default());
+    let warm = plan(
+        &problem,
+        &settings,
+        Some(&cold.trajectory),
+        Control::default(),
+    );
     assert_eq!(warm.status, PlanStatus::Converged);
     assert!(warm.iterations <= cold.iterations);
     assert!((warm.trajectory.duration_s() - cold.trajectory.duration_s()).abs() < 1e-3);
