@@ -56,7 +56,12 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 720)]
     pub height: u32,
     /// Show the vehicle at this time in seconds (default: half way).
-    #[arg(long, value_name = "SECONDS", conflicts_with = "ghosts")]
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        conflicts_with = "ghosts",
+        allow_negative_numbers = true
+    )]
     pub time: Option<f64>,
     /// Show this many ghost poses spread over the trajectory instead of one vehicle.
     #[arg(long, value_name = "N")]
