@@ -223,7 +223,7 @@ fn starting_points(
             .segments
             .iter()
             .zip(&warm.segments)
-            .map(|(spec, w)| warm_segment(spec, w))
+            .map(|(spec, w)| fit_duration(problem, warm_segment(spec, w)))
             .collect();
         candidates.push(starts);
         return candidates;
@@ -296,11 +296,17 @@ fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
         .map(|c| (last[c] - first[c]).powi(2))
         .sum::<f64>()
         .sqrt();
-    let mut segment = Segment {
+    let segment = Segment {
         path,
         motion,
         duration_s: 2.0 * length.max(chord).max(0.5).sqrt() + 1.0,
     };
+    fit_duration(problem, segment)
+}
+
+/// Rescales the duration of `segment` to the shortest (on a 10 % ladder) at which every dynamic
+/// limit holds on the grid, keeping path and motion shape: a feasible start for the SQP.
+fn fit_duration(problem: &Problem, mut segment: Segment) -> Segment {
     let grid = uniform_grid(problem.samples.max(20));
     let worst = |seg: &Segment| -> f64 {
         grid.iter()
