@@ -1,4 +1,5 @@
-//! The command line: `quadplan solve SCENE [--csv FILE] [--dt 0.01] [--json]` and
+//! The command line: `quadplan [edit [SCENE]]` (the interactive editor, on the built-in default
+//! scene when none is named), `quadplan solve SCENE [--csv FILE] [--dt 0.01] [--json]` and
 //! `quadplan render SCENE --out FILE.png [--width W] [--height H] [--time S | --ghosts N]
 //! [--camera AZ_DEG,EL_DEG,DIST_M] [--no-solve]`.
 //!
@@ -27,18 +28,27 @@ pub const MAX_CSV_ROWS: usize = 10_000_000;
 #[derive(Debug, Parser)]
 #[command(name = "quadplan", version, about)]
 pub struct Cli {
-    /// What to do.
+    /// What to do (default: open the editor on the built-in scene).
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the interactive editor on a scene file (default: the built-in example 1, fine).
+    Edit(EditArgs),
     /// Plan the trajectory of a scene file and report it.
     Solve(SolveArgs),
     /// Solve a scene and write a picture of it (PNG), off screen: no display or GPU needed.
     Render(RenderArgs),
+}
+
+/// Arguments of `quadplan edit`.
+#[derive(Debug, Args)]
+pub struct EditArgs {
+    /// The scene file (TOML); the built-in default scene when absent.
+    pub scene: Option<PathBuf>,
 }
 
 /// Arguments of `quadplan render`.
@@ -141,9 +151,21 @@ fn one_line(message: &str) -> String {
 /// Runs a parsed command line, writing its report to `out`. Every error is bad input.
 pub fn run(cli: &Cli, out: &mut dyn Write) -> anyhow::Result<Outcome> {
     match &cli.command {
-        Command::Solve(args) => solve(args, out),
-        Command::Render(args) => render(args, out),
+        Some(Command::Solve(args)) => solve(args, out),
+        Some(Command::Render(args)) => render(args, out),
+        Some(Command::Edit(args)) => edit(args.scene.as_deref()),
+        None => edit(None),
     }
+}
+
+/// `quadplan edit`: opens the editor window on the scene (or the built-in one) until closed.
+fn edit(path: Option<&Path>) -> anyhow::Result<Outcome> {
+    let scene = match path {
+        Some(path) => scene::load(path)?,
+        None => scene::default_scene(),
+    };
+    crate::app::run(scene).map_err(|e| anyhow::anyhow!("cannot open the editor window: {e}"))?;
+    Ok(Outcome::Verified)
 }
 
 /// `quadplan render`: loads the scene, solves it unless told not to, renders off screen and

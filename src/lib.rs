@@ -1,4 +1,5 @@
 //! quadplan
+pub mod app;
 pub mod cli;
 pub mod draw;
 pub mod export;

@@ -1,0 +1,42 @@
+//! The interactive editor (eframe): a 3D viewport, the scene as numbers, live re-planning on a
+//! background thread, plots, playback and undo.
+//!
+//! The layer is thin glue: numerics live in [`crate::planner`], drawing in [`crate::render`]
+//! (through [`crate::draw`]); this module only moves data between them and the user.
+
+mod document;
+mod editor;
+mod plots;
+mod scene_panel;
+mod solve_state;
+mod viewport;
+pub mod worker;
+
+pub use document::Document;
+pub use editor::EditorApp;
+pub use plots::PlotKind;
+pub use solve_state::SolveState;
+pub use viewport::{Viewport, ViewportAction};
+pub use worker::{Worker, WorkerEvent};
+
+use crate::scene::Scene;
+
+/// Opens the editor window on `scene` and runs until it is closed.
+///
+/// # Errors
+/// When no window or GPU context can be created.
+pub fn run(scene: Scene) -> Result<(), eframe::Error> {
+    let title = format!("quadplan: {}", scene.display_name());
+    let options = eframe::NativeOptions {
+        viewport: eframe::egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 800.0])
+            .with_title(title.clone()),
+        renderer: eframe::Renderer::Wgpu,
+        ..eframe::NativeOptions::default()
+    };
+    eframe::run_native(
+        &title,
+        options,
+        Box::new(move |cc| Ok(Box::new(EditorApp::new(cc, scene)))),
+    )
+}

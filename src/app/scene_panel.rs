@@ -1,0 +1,230 @@
+//! The side panel: the scene document as numbers. Every widget edits the draft document; the
+//! editor re-validates and re-plans when it changed.
+
+use super::document::{
+    materialize_points, path_mode, set_free_count, set_path_mode, spanned, sync_imposed_ends,
+};
+use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc};
+use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS};
+use eframe::egui;
+use toml::Spanned;
+
+/// Drag speed of positions (m per point dragged).
+const POSITION_SPEED: f64 = 0.02;
+
+/// Drag speed of angles (rad per point dragged).
+const ANGLE_SPEED: f64 = 0.005;
+
+/// A `DragValue` whose accessible name is `name` (so tests and screen readers find it).
+fn number_ui(ui: &mut egui::Ui, name: &str, value: &mut f64, speed: f64) -> bool {
+    let response = ui
+        .add(egui::DragValue::new(value).speed(speed).max_decimals(3))
+        .on_hover_text(name);
+    let current = *value;
+    response.widget_info(|| {
+        let mut info = egui::WidgetInfo::drag_value(true, current);
+        info.label = Some(name.to_owned());
+        info
+    });
+    response.changed()
+}
+
+fn vec3_ui(ui: &mut egui::Ui, name: &str, v: &mut [f64; 3]) -> bool {
+    let mut changed = false;
+    for (c, axis) in ["x", "y", "z"].iter().enumerate() {
+        changed |= number_ui(ui, &format!("{name} {axis}"), &mut v[c], POSITION_SPEED);
+    }
+    changed
+}
+
+fn pose_ui(ui: &mut egui::Ui, name: &str, pose: &mut Spanned<PoseDoc>) -> bool {
+    let pose = pose.get_mut();
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label(name);
+        changed |= vec3_ui(ui, name, pose.position.get_mut());
+        let mut yaw = pose
+            .yaw_rad
+            .as_ref()
+            .map(|y| *y.get_ref())
+            .or_else(|| pose.yaw_deg.as_ref().map(|d| d.get_ref().to_radians()))
+            .unwrap_or(0.0);
+        if number_ui(ui, &format!("{name} yaw"), &mut yaw, ANGLE_SPEED) {
+            pose.yaw_rad = Some(spanned(yaw));
+            pose.yaw_deg = None;
+            changed = true;
+        }
+    });
+    changed
+}
+
+/// Shows the scene's numbers; returns true when the draft changed.
+///
+/// `control` is the first segment's current path control polygon (start and goal included),
+/// used to list a free path's points when the file does not.
+pub fn scene_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool {
+    let mut changed = false;
+    egui::CollapsingHeader::new("start and goal")
+        .default_open(true)
+        .show(ui, |ui| {
+            let mut moved = pose_ui(ui, "start", &mut doc.start);
+            moved |= pose_ui(ui, "goal", &mut doc.goal);
+            if moved {
+                sync_imposed_ends(doc);
+                changed = true;
+            }
+        });
+    egui::CollapsingHeader::new("path")
+        .default_open(true)
+        .show(ui, |ui| changed |= path_ui(ui, doc, control));
+    egui::CollapsingHeader::new(format!("obstacles ({})", doc.obstacles.len()))
+        .default_open(true)
+        .show(ui, |ui| {
+            for (i, obstacle) in doc.obstacles.iter_mut().enumerate() {
+                changed |= obstacle_ui(ui, i, obstacle.get_mut());
+            }
+        });
+    changed
+}
+
+fn path_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool {
+    let mut changed = false;
+    let mode = path_mode(doc);
+    let free_count = doc
+        .path
+        .as_ref()
+        .and_then(|p| p.get_ref().control_points.as_ref())
+        .map_or(DEFAULT_PATH_CONTROL_POINTS as i64, |n| *n.get_ref());
+    ui.horizontal(|ui| {
+        let mut new_mode = mode;
+        ui.selectable_value(&mut new_mode, PathMode::Free, "free");
+        ui.selectable_value(&mut new_mode, PathMode::Imposed, "imposed");
+        if new_mode != mode {
+            set_path_mode(doc, new_mode, free_count);
+            changed = true;
+        }
+    });
+    if mode == PathMode::Free {
+        ui.horizontal(|ui| {
+            let label = ui.label("Np");
+            let mut n = free_count;
+            if ui
+                .add(egui::DragValue::new(&mut n).range(1..=60))
+                .labelled_by(label.id)
+                .changed()
+            {
+                set_free_count(doc, n);
+                changed = true;
+            }
+        });
+    }
+    let motion = doc
+        .motion
+        .get_or_insert_with(|| spanned(MotionDoc::default()))
+        .get_mut();
+    ui.horizontal(|ui| {
+        let label = ui.label("Nm");
+        let mut n = motion
+            .control_points
+            .as_ref()
+            .map_or(DEFAULT_MOTION_CONTROL_POINTS as i64, |n| *n.get_ref());
+        if ui
+            .add(egui::DragValue::new(&mut n).range(1..=60))
+            .labelled_by(label.id)
+            .changed()
+        {
+            motion.control_points = Some(spanned(n));
+            changed = true;
+        }
+    });
+    if mode != PathMode::Free {
+        return changed;
+    }
+    let listed = doc
+        .path
+        .as_ref()
+        .is_some_and(|p| p.get_ref().points.is_some());
+    if !listed {
+        if ui
+            .button("edit control points")
+            .on_hover_text("write the current control points into the scene")
+            .clicked()
+        {
+            materialize_points(doc, control);
+            changed = true;
+        }
+        return changed;
+    }
+    let Some(points) = doc.path.as_mut().and_then(|p| p.get_mut().points.as_mut()) else {
+        return changed;
+    };
+    egui::Grid::new("quadplan control points")
+        .striped(true)
+        .show(ui, |ui| {
+            for (i, point) in points.get_mut().iter_mut().enumerate() {
+                let point = point.get_mut();
+                let name = format!("point {}", i + 1);
+                ui.label(&name);
+                changed |= vec3_ui(ui, &name, point.position.get_mut());
+                let mut yaw = point
+                    .yaw_rad
+                    .as_ref()
+                    .map(|y| *y.get_ref())
+                    .or_else(|| point.yaw_deg.as_ref().map(|d| d.get_ref().to_radians()))
+                    .unwrap_or(0.0);
+                if number_ui(ui, &format!("{name} yaw"), &mut yaw, ANGLE_SPEED) {
+                    point.yaw_rad = Some(spanned(yaw));
+                    point.yaw_deg = None;
+                    changed = true;
+                }
+                let mut pinned = point.pinned.as_ref().is_some_and(|p| *p.get_ref());
+                if ui.checkbox(&mut pinned, "pinned").changed() {
+                    point.pinned = Some(spanned(pinned));
+                    changed = true;
+                }
+                ui.end_row();
+            }
+        });
+    changed
+}
+
+fn obstacle_ui(ui: &mut egui::Ui, index: usize, obstacle: &mut ObstacleDoc) -> bool {
+    let name = format!(
+        "obstacle {} ({})",
+        index + 1,
+        obstacle.shape.get_ref().name()
+    );
+    let mut changed = false;
+    ui.label(&name);
+    ui.horizontal_wrapped(|ui| {
+        let short = format!("obstacle {}", index + 1);
+        for (key, value) in [
+            ("min", obstacle.min.as_mut()),
+            ("max", obstacle.max.as_mut()),
+            ("center", obstacle.center.as_mut()),
+        ] {
+            if let Some(v) = value {
+                ui.label(key);
+                changed |= vec3_ui(ui, &format!("{short} {key}"), v.get_mut());
+            }
+        }
+        if let Some(c) = obstacle.center_xy.as_mut() {
+            ui.label("center");
+            let c = c.get_mut();
+            changed |= number_ui(ui, &format!("{short} center x"), &mut c[0], POSITION_SPEED);
+            changed |= number_ui(ui, &format!("{short} center y"), &mut c[1], POSITION_SPEED);
+        }
+        for (key, value) in [
+            ("radius", obstacle.radius.as_mut()),
+            ("z min", obstacle.z_min.as_mut()),
+            ("z max", obstacle.z_max.as_mut()),
+            ("yaw", obstacle.yaw_rad.as_mut()),
+        ] {
+            if let Some(v) = value {
+                ui.label(key);
+                changed |= number_ui(ui, &format!("{short} {key}"), v.get_mut(), POSITION_SPEED);
+            }
+        }
+    });
+    changed
+}
