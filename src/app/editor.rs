@@ -1,6 +1,7 @@
 //! The editor window: thin glue between the document, the worker, the viewport and the panels.
 
 use super::document::{materialize_points, move_point, Document};
+use super::frame_timer::FrameTimer;
 use super::plots::{plots_ui, PlotKind};
 use super::scene_panel::scene_ui;
 use super::solve_state::SolveState;
@@ -27,6 +28,7 @@ pub struct EditorApp {
     playback: Playback,
     plot_kind: PlotKind,
     open_path: String,
+    frame_timer: FrameTimer,
 }
 
 impl EditorApp {
@@ -43,6 +45,7 @@ impl EditorApp {
             planned_revision: None,
             playback: Playback::default(),
             plot_kind: PlotKind::default(),
+            frame_timer: FrameTimer::default(),
         }
     }
 
@@ -144,6 +147,8 @@ impl EditorApp {
             }
             ui.separator();
             ui.label(self.document.scene().display_name().to_owned());
+            ui.separator();
+            ui.weak(self.frame_timer.text());
         });
         ui.label(self.solve.status_text());
         if let Some(error) = self.document.error() {
@@ -203,6 +208,7 @@ impl EditorApp {
 
 impl eframe::App for EditorApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let started = std::time::Instant::now();
         self.poll_worker();
         self.shortcuts(ui);
         let now_s = ui.input(|i| i.time);
@@ -272,5 +278,6 @@ impl eframe::App for EditorApp {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }
+        self.frame_timer.record(started);
     }
 }

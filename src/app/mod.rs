@@ -6,6 +6,7 @@
 
 mod document;
 mod editor;
+mod frame_timer;
 mod plots;
 mod scene_panel;
 mod solve_state;
