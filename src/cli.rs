@@ -304,10 +304,7 @@ pub fn check_csv_target(path: &Path) -> anyhow::Result<()> {
 }
 
 fn csv_dir(path: &Path) -> &Path {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    }
+    crate::atomic::parent_dir(path)
 }
 
 /// Writes the CSV rows of `samples` (header first) to `w`.
@@ -327,21 +324,6 @@ pub fn write_csv(w: &mut dyn Write, samples: &[Sample]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Removes a temporary file when dropped unless it was kept.
-struct TempFile {
-    path: PathBuf,
-    keep: bool,
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        if !self.keep {
-            // Nothing more can be done about a file that cannot be removed.
-            let _ = std::fs::remove_file(&self.path);
-        }
-    }
-}
-
 /// Writes `trajectory` sampled every `dt_s` (first row t = 0, last row t = T) to `path`: into a
 /// temporary file in the same directory, renamed over `path` only once complete, so that `path`
 /// never holds a partial file; on any error the temporary file is removed. Returns the number of
@@ -353,36 +335,9 @@ pub fn write_csv_atomic(path: &Path, trajectory: &Trajectory, dt_s: f64) -> anyh
     if !(rows.is_finite() && rows <= MAX_CSV_ROWS as f64) {
         bail!("--dt: {dt_s} s over T = {total} s would write more than {MAX_CSV_ROWS} rows");
     }
-    let file_name = path
-        .file_name()
-        .with_context(|| format!("--csv {}: not a file name", path.display()))?;
-    let temp = TempFile {
-        path: csv_dir(path).join(format!(
-            ".{}.{}.tmp",
-            file_name.to_string_lossy(),
-            std::process::id()
-        )),
-        keep: false,
-    };
-    let write = || -> std::io::Result<usize> {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&temp.path)?;
-        let mut w = std::io::BufWriter::new(file);
-        let samples = trajectory.sample_every(dt_s);
-        write_csv(&mut w, &samples)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        Ok(samples.len())
-    };
-    let written = write().with_context(|| format!("--csv {}: cannot write", path.display()))?;
-    std::fs::rename(&temp.path, path)
-        .with_context(|| format!("--csv {}: cannot write", path.display()))?;
-    let mut temp = temp;
-    temp.keep = true;
-    Ok(written)
+    let samples = trajectory.sample_every(dt_s);
+    crate::atomic::write_atomic(path, |w| write_csv(w, &samples).map(|()| samples.len()))
+        .with_context(|| format!("--csv {}: cannot write", path.display()))
 }
 
 /// The outcome of `quadplan solve`, as printed by `--json`.

@@ -1,5 +1,6 @@
 //! quadplan
 pub mod app;
+pub mod atomic;
 pub mod cli;
 pub mod draw;
 pub mod export;

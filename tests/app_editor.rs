@@ -136,3 +136,43 @@ fn the_viewport_renders_and_matches_its_snapshot() {
     }
     assert!(colours.len() > 20, "only {} colours", colours.len());
 }
+
+#[test]
+fn saves_the_edited_scene_and_exports_the_trajectory() {
+    let dir = std::env::temp_dir().join(format!("quadplan-app-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut harness = harness("scenes/example2.toml");
+    run_until_solved(&mut harness);
+    assert!(!harness.state().has_unsaved_changes());
+    harness
+        .get_by_role_and_label(Role::SpinButton, "goal z")
+        .set_value_accesskit(6.0);
+    run_until_solved(&mut harness);
+    assert!(harness.state().has_unsaved_changes());
+
+    let toml = dir.join("edited.toml");
+    harness.state_mut().save(&toml).expect("saved");
+    assert!(!harness.state().has_unsaved_changes());
+    let reloaded = scene::load(&toml).expect("the saved scene loads");
+    assert_eq!(
+        &reloaded.problem().segments,
+        &harness.state().document().scene().problem().segments
+    );
+
+    let csv = dir.join("edited.csv");
+    let rows = harness.state_mut().export_csv(&csv).expect("exported");
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    assert_eq!(
+        text.lines().next(),
+        Some("t,x,y,z,alpha,beta,gamma,w1,w2,w3,w4,tau1,tau2,tau3,tau4")
+    );
+    assert_eq!(text.lines().count(), rows + 1);
+
+    // A save into a missing folder fails cleanly and says so.
+    assert!(harness
+        .state_mut()
+        .save(&dir.join("missing/x.toml"))
+        .is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}

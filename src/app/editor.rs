@@ -29,6 +29,8 @@ pub struct EditorApp {
     plot_kind: PlotKind,
     open_path: String,
     frame_timer: FrameTimer,
+    saved_revision: u64,
+    file_message: Option<String>,
 }
 
 impl EditorApp {
@@ -46,6 +48,8 @@ impl EditorApp {
             playback: Playback::default(),
             plot_kind: PlotKind::default(),
             frame_timer: FrameTimer::default(),
+            saved_revision: 0,
+            file_message: None,
         }
     }
 
@@ -74,7 +78,49 @@ impl EditorApp {
         if self.document.open(path).is_ok() {
             self.viewport.reframe();
             self.solve = SolveState::default();
+            self.saved_revision = self.document.revision();
         }
+    }
+
+    /// Whether the scene changed since it was opened or saved.
+    pub fn has_unsaved_changes(&self) -> bool {
+        self.document.revision() != self.saved_revision
+    }
+
+    /// Saves the current (valid) scene as TOML to `path`, atomically.
+    ///
+    /// # Errors
+    /// When the file cannot be written; the previous file is then untouched.
+    pub fn save(&mut self, path: &std::path::Path) -> Result<(), String> {
+        let text = crate::scene::to_toml(self.document.scene());
+        let result = crate::atomic::write_atomic(path, |w| w.write_all(text.as_bytes()))
+            .map_err(|e| format!("cannot save {}: {e}", path.display()));
+        match &result {
+            Ok(()) => {
+                self.saved_revision = self.document.revision();
+                self.file_message = Some(format!("saved {}", path.display()));
+            }
+            Err(e) => self.file_message = Some(e.clone()),
+        }
+        result
+    }
+
+    /// Writes the current trajectory as the planner's CSV (every 10 ms) to `path`, atomically.
+    ///
+    /// # Errors
+    /// When there is no trajectory yet or the file cannot be written.
+    pub fn export_csv(&mut self, path: &std::path::Path) -> Result<usize, String> {
+        let result = match self.solve.trajectory() {
+            Some(trajectory) => {
+                crate::cli::write_csv_atomic(path, trajectory, 0.01).map_err(|e| format!("{e:#}"))
+            }
+            None => Err("no trajectory to export yet".to_owned()),
+        };
+        self.file_message = Some(match &result {
+            Ok(rows) => format!("wrote {rows} rows to {}", path.display()),
+            Err(e) => e.clone(),
+        });
+        result
     }
 
     /// Undoes the last edit (Ctrl+Z); the scene is re-planned.
@@ -132,6 +178,28 @@ impl EditorApp {
                 let path = std::path::PathBuf::from(self.open_path.trim());
                 self.open(&path);
             }
+            let save_label = if self.has_unsaved_changes() {
+                "save*"
+            } else {
+                "save"
+            };
+            if ui
+                .button(save_label)
+                .on_hover_text("write the scene (TOML) to the file named on the left")
+                .clicked()
+            {
+                let path = std::path::PathBuf::from(self.open_path.trim());
+                // The outcome is shown in the top bar.
+                let _ = self.save(&path);
+            }
+            if ui
+                .button("export CSV")
+                .on_hover_text("the trajectory every 10 ms, next to the scene file")
+                .clicked()
+            {
+                let path = std::path::PathBuf::from(self.open_path.trim()).with_extension("csv");
+                let _ = self.export_csv(&path);
+            }
             ui.separator();
             if ui
                 .add_enabled(self.document.can_undo(), egui::Button::new("undo"))
@@ -151,6 +219,9 @@ impl EditorApp {
             ui.weak(self.frame_timer.text());
         });
         ui.label(self.solve.status_text());
+        if let Some(message) = &self.file_message {
+            ui.weak(message.clone());
+        }
         if let Some(error) = self.document.error() {
             ui.colored_label(ui.visuals().error_fg_color, format!("error: {error}"));
         }
