@@ -457,19 +457,7 @@ impl Nlp for SegmentNlp<'_> {
                 }
             }
         }
-        // Keep the positive curvature of the whole Lagrangian only, so that the QP stays convex
-        // (per-sample clipping would lose the cancellations between samples).
-        let full = nalgebra::DMatrix::from_row_slice(n, n, &hessian);
-        let eig = nalgebra::SymmetricEigen::new(full);
-        let clipped = eig.eigenvalues.map(|e| e.max(0.0));
-        let psd = &eig.eigenvectors
-            * nalgebra::DMatrix::from_diagonal(&clipped)
-            * eig.eigenvectors.transpose();
-        for r in 0..n {
-            for c in 0..n {
-                hessian[r * n + c] = 0.5 * (psd[(r, c)] + psd[(c, r)]);
-            }
-        }
+        // Symmetric by construction; the SQP makes it positive semi-definite.
         Some(hessian)
     }
 

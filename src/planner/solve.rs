@@ -170,8 +170,11 @@ pub fn plan(
     let started = Instant::now();
     let candidates = starting_points(problem, settings, warm);
     let routes_tried = candidates.len();
+    let warm_start = warm.is_some_and(|w| structure_matches(problem, w));
     let solve_route = |route: usize, starts: &Vec<Segment>| -> Plan {
-        solve_route(problem, settings, route, starts, control, started)
+        solve_route(
+            problem, settings, route, starts, warm_start, control, started,
+        )
     };
     let mut plans: Vec<Plan> = if settings.parallel && candidates.len() > 1 {
         std::thread::scope(|scope| {
@@ -223,7 +226,7 @@ fn starting_points(
             .segments
             .iter()
             .zip(&warm.segments)
-            .map(|(spec, w)| fit_duration(problem, warm_segment(spec, w)))
+            .map(|(spec, w)| warm_start(problem, warm_segment(spec, w)))
             .collect();
         candidates.push(starts);
         return candidates;
@@ -276,6 +279,35 @@ fn warm_segment(spec: &SegmentSpec, warm: &Segment) -> Segment {
     segment
 }
 
+/// Largest worst-row value of a warm start that the SQP starts from as it is.
+const WARM_VIOLATION_MAX: f64 = 1.0;
+
+/// A warm start: as it is when its worst limit is at most mildly violated (the elastic SQP
+/// restores feasibility in a few steps and keeps T close to the previous optimum), else
+/// stretched in time until it holds every dynamic limit.
+fn warm_start(problem: &Problem, segment: Segment) -> Segment {
+    if worst_dynamic_row(problem, &segment) <= WARM_VIOLATION_MAX {
+        segment
+    } else {
+        fit_duration(problem, segment)
+    }
+}
+
+/// The worst dynamic limit row of `segment` on the problem's grid (NaN counts as +∞).
+fn worst_dynamic_row(problem: &Problem, segment: &Segment) -> f64 {
+    uniform_grid(problem.samples.max(20))
+        .iter()
+        .map(|&s| {
+            let (dynamic, _, _) =
+                sample_limit_values(&problem.vehicle, &[], problem.vehicle_radius_m, segment, s);
+            dynamic
+                .iter()
+                .map(|v| if v.is_nan() { f64::INFINITY } else { *v })
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The initial guess for a segment along `path`: an evenly spread motion profile and the
 /// shortest duration (on a 10 % ladder) at which every dynamic limit holds on the grid.
 fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
@@ -307,25 +339,9 @@ fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
 /// Rescales the duration of `segment` to the shortest (on a 10 % ladder) at which every dynamic
 /// limit holds on the grid, keeping path and motion shape: a feasible start for the SQP.
 fn fit_duration(problem: &Problem, mut segment: Segment) -> Segment {
-    let grid = uniform_grid(problem.samples.max(20));
-    let worst = |seg: &Segment| -> f64 {
-        grid.iter()
-            .map(|&s| {
-                let (dynamic, _, _) =
-                    sample_limit_values(&problem.vehicle, &[], problem.vehicle_radius_m, seg, s);
-                dynamic.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            })
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
     let margin = -0.01;
     let mut grow = 0;
-    // NaN counts as infeasible: grow until the worst row is a number at or below the margin.
-    let within = |seg: &Segment| {
-        matches!(
-            worst(seg).partial_cmp(&margin),
-            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
-        )
-    };
+    let within = |seg: &Segment| worst_dynamic_row(problem, seg) <= margin;
     while !within(&segment) && grow < 60 {
         segment.duration_s *= 1.25;
         grow += 1;
@@ -347,6 +363,7 @@ fn solve_route(
     settings: &PlanSettings,
     route: usize,
     starts: &[Segment],
+    warm: bool,
     control: Control,
     started: Instant,
 ) -> Plan {
@@ -355,6 +372,7 @@ fn solve_route(
             problem,
             &problem.segments[segment],
             starts[segment].clone(),
+            warm,
             settings,
             route,
             segment,
@@ -411,10 +429,12 @@ fn solve_route(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn solve_segment(
     problem: &Problem,
     spec: &SegmentSpec,
     start: Segment,
+    warm: bool,
     settings: &PlanSettings,
     route: usize,
     index: usize,
@@ -429,8 +449,11 @@ fn solve_segment(
     };
     let dense_count = |grid: &[f64]| grid.len() * settings.verify_factor.max(10);
     // Continuation: with the path frozen, the motion profile and T converge in a few cheap
-    // iterations; the joint problem then starts from a tight, feasible point.
-    if !spec.imposed {
+    // iterations; the joint problem then starts from a tight, feasible point. A warm start is
+    // such a point already, and its limit peaks show where the grid needs samples.
+    if warm {
+        densify_at_peaks(problem, &current, &mut grid, settings.verify_factor);
+    } else if !spec.imposed {
         let frozen = SegmentSpec {
             imposed: true,
             ..spec.clone()
@@ -496,6 +519,7 @@ fn solve_segment(
             break;
         }
         refine(&mut grid, &failures, current.duration_s);
+        densify_at_peaks(problem, &current, &mut grid, settings.verify_factor);
     }
     match outcome {
         Some(mut o) => {
@@ -517,6 +541,46 @@ fn refine(grid: &mut Vec<f64>, failures_t_s: &[f64], duration_s: f64) {
     }
     grid.sort_by(f64::total_cmp);
     grid.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+}
+
+/// Rows within this (normalised) distance of their limit count as near-active for grid
+/// densification.
+const NEAR_ACTIVE: f64 = 0.02;
+
+/// Adds to `grid` the instants where some limit row of `segment` peaks close to its limit
+/// between the grid's samples (found on a grid `factor` times denser). The optimum of a sampled
+/// problem pushes such peaks over the limit between samples; putting samples on them up front
+/// spares most refinement re-solves.
+fn densify_at_peaks(problem: &Problem, segment: &Segment, grid: &mut Vec<f64>, factor: usize) {
+    let colliders: Vec<_> = problem.obstacles.iter().map(|o| o.collider()).collect();
+    let n = grid.len().max(2) * factor.max(2);
+    let values: Vec<Vec<f64>> = (0..n)
+        .map(|k| {
+            let s = k as f64 / (n - 1) as f64;
+            let (dynamic, clearance, _) = sample_limit_values(
+                &problem.vehicle,
+                &colliders,
+                problem.vehicle_radius_m,
+                segment,
+                s,
+            );
+            dynamic.iter().copied().chain(clearance).collect()
+        })
+        .collect();
+    let rows = values.first().map_or(0, Vec::len);
+    let mut added = Vec::new();
+    for (k, window) in values.windows(3).enumerate() {
+        let peaks = (0..rows).any(|r| {
+            let (a, b, c) = (window[0][r], window[1][r], window[2][r]);
+            b >= -NEAR_ACTIVE && b >= a && b > c
+        });
+        if peaks {
+            added.push((k + 1) as f64 / (n - 1) as f64);
+        }
+    }
+    grid.extend(added);
+    grid.sort_by(f64::total_cmp);
+    grid.dedup_by(|a, b| (*a - *b).abs() < 0.25 / n as f64);
 }
 
 /// Limits whose rows are (nearly) active at `x`; for an infeasible end, the violated ones.

@@ -10,10 +10,12 @@
 //! ```
 //! The elastic slack `s` makes every subproblem feasible, so feasibility restoration is built in:
 //! from an infeasible point the step minimises the linearised worst violation. Steps are accepted
-//! on the merit `φ(x) = cᵀx + μ max(0, max_i g_i(x))`; `B` is a damped-BFGS approximation of the
-//! Lagrangian Hessian. Rows that cannot reach zero within the trust region
-//! (`g_i + ‖∇g_i‖₁ Δ < 0`) are left out of the subproblem, which does not change its solution and
-//! keeps it small.
+//! on the merit `φ(x) = cᵀx + μ max(0, max_i g_i(x))`; `B` is the problem's Lagrangian Hessian with
+//! its negative eigenvalues clipped (or a damped-BFGS approximation when it has none). Rows that
+//! cannot reach zero within the trust region (`g_i + ‖∇g_i‖₁ Δ < 0`) are left out of the
+//! subproblem, which does not change its solution; of the others, the QP starts from the ones
+//! near activity and takes in any row its step would violate (constraint generation), so each
+//! interior-point solve sees tens of rows rather than hundreds.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -87,9 +89,9 @@ pub trait Nlp {
     fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)];
     /// Nonlinear rows at `x`, with gradients. Row `i` must mean the same constraint at every `x`.
     fn rows(&self, x: &[f64]) -> Rows;
-    /// A positive semi-definite approximation of the Lagrangian Hessian `Σ m_i ∇²g_i(x)` for the
-    /// given row multipliers, dense row-major `n × n`; `None` to let the SQP use quasi-Newton
-    /// updates instead.
+    /// The Lagrangian Hessian `Σ m_i ∇²g_i(x)` for the given row multipliers, symmetric, dense
+    /// row-major `n × n` (it may be indefinite: the SQP convexifies it); `None` to let the SQP use
+    /// quasi-Newton updates instead.
     fn lagrangian_hessian(&self, _x: &[f64], _multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
         None
     }
@@ -120,11 +122,11 @@ impl Default for SqpSettings {
         Self {
             max_iterations: 300,
             time_limit: Duration::from_secs(30),
-            feasibility_tol: 1e-7,
+            feasibility_tol: 1e-6,
             optimality_tol: 1e-6,
             initial_radius: 0.5,
             max_radius: 5.0,
-            initial_penalty: 10.0,
+            initial_penalty: 1.0,
         }
     }
 }
@@ -356,7 +358,8 @@ pub fn solve(
                 .lagrangian_hessian(&x, &step.row_multipliers)
                 .filter(|h| h.iter().all(|v| v.is_finite()))
             {
-                hessian = DenseSym::from_dense(n, exact, hessian_floor);
+                let convex = convexify(n, exact);
+                hessian = DenseSym::from_dense(n, convex, hessian_floor);
             }
             store_multipliers(&mut multipliers, &step.row_multipliers);
             if ratio > 0.75 && step_norm > 0.9 * radius {
@@ -398,6 +401,27 @@ pub fn solve(
         violation,
         multipliers,
     }
+}
+
+/// A positive semi-definite matrix from the (possibly indefinite) Lagrangian Hessian `h`: its
+/// negative eigenvalues clipped to zero, so that every subproblem stays convex. (Clipping the
+/// whole Lagrangian, not each sample's part, keeps the cancellations between samples.)
+fn convexify(n: usize, h: Vec<f64>) -> Vec<f64> {
+    let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(n, n, &h));
+    if eig.eigenvalues.iter().all(|&e| e >= 0.0) {
+        return h;
+    }
+    let clipped = eig.eigenvalues.map(|e| e.max(0.0));
+    let psd = &eig.eigenvectors
+        * nalgebra::DMatrix::from_diagonal(&clipped)
+        * eig.eigenvectors.transpose();
+    let mut out = vec![0.0; n * n];
+    for r in 0..n {
+        for c in 0..n {
+            out[r * n + c] = 0.5 * (psd[(r, c)] + psd[(c, r)]);
+        }
+    }
+    out
 }
 
 /// Per-variable trust-region scaling: variables that move the near-active constraints strongly
@@ -448,11 +472,86 @@ struct Step {
     row_multipliers: Vec<(usize, f64)>,
 }
 
+/// Rows farther from activity than this share of their trust-region reach start outside the
+/// working set of the subproblem; they join it only if the step would violate them.
+const WORKING_SET_REACH: f64 = 0.02;
+/// Most re-solves of one subproblem while its working set grows.
+const WORKING_SET_ROUNDS: usize = 8;
+
+/// Solves the trust-region QP subproblem by constraint generation: a QP over the rows likely to
+/// be active, re-solved with any row the step violates, until none is. Interior-point cost grows
+/// with the rows, and at most a few dozen of the hundreds of sampled rows are ever near activity.
 #[allow(clippy::too_many_arguments)]
 fn solve_subproblem(
     nlp: &dyn Nlp,
     x: &[f64],
     rows: &Rows,
+    hessian: &DenseSym,
+    radius: f64,
+    scaling: &[f64],
+    penalty: f64,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<Step> {
+    // Rows that can become active within the trust region, and how near they are.
+    let mut candidates = Vec::new();
+    let mut working = Vec::new();
+    for (i, &g) in rows.values.iter().enumerate() {
+        let reach: f64 = rows
+            .gradient(i)
+            .iter()
+            .map(|&(j, v)| v.abs() * scaling.get(j).copied().unwrap_or(1.0))
+            .sum::<f64>()
+            * radius;
+        if g + reach < -1e-9 {
+            continue;
+        }
+        if g + WORKING_SET_REACH * reach >= 0.0 {
+            working.push(i);
+        } else {
+            candidates.push(i);
+        }
+    }
+    let n = x.len();
+    for _ in 0..WORKING_SET_ROUNDS {
+        let step = solve_qp(
+            nlp, x, rows, &working, hessian, radius, scaling, penalty, lo, hi,
+        )?;
+        let tolerance = 1e-9 * (1.0 + step.slack);
+        let before = candidates.len();
+        candidates.retain(|&i| {
+            let linear: f64 = rows.values[i]
+                + rows
+                    .gradient(i)
+                    .iter()
+                    .filter(|(j, _)| *j < n)
+                    .map(|&(j, g)| g * step.d[j])
+                    .sum::<f64>();
+            if linear > step.slack + tolerance {
+                working.push(i);
+                false
+            } else {
+                true
+            }
+        });
+        if candidates.len() == before {
+            return Some(step);
+        }
+    }
+    // Still growing after every round: solve once with every candidate.
+    working.extend(candidates);
+    solve_qp(
+        nlp, x, rows, &working, hessian, radius, scaling, penalty, lo, hi,
+    )
+}
+
+/// One QP over the nonlinear rows `kept` (indices into `rows`).
+#[allow(clippy::too_many_arguments)]
+fn solve_qp(
+    nlp: &dyn Nlp,
+    x: &[f64],
+    rows: &Rows,
+    kept: &[usize],
     hessian: &DenseSym,
     radius: f64,
     scaling: &[f64],
@@ -466,7 +565,6 @@ fn solve_subproblem(
     let mut tri_j = Vec::new();
     let mut tri_v = Vec::new();
     let mut b = Vec::new();
-    let mut kept = Vec::new();
     let mut push_row = |entries: &mut dyn Iterator<Item = (usize, f64)>, rhs: f64| {
         let r = b.len();
         for (j, v) in entries {
@@ -477,20 +575,13 @@ fn solve_subproblem(
         b.push(rhs);
         r
     };
-    // Nonlinear rows that can become active within the trust region.
-    for (i, &g) in rows.values.iter().enumerate() {
-        let grad = rows.gradient(i);
-        let reach: f64 = grad
+    for &i in kept {
+        let mut entries = rows
+            .gradient(i)
             .iter()
-            .map(|&(j, v)| v.abs() * scaling.get(j).copied().unwrap_or(1.0))
-            .sum::<f64>()
-            * radius;
-        if g + reach < -1e-9 {
-            continue;
-        }
-        let mut entries = grad.iter().copied().chain(std::iter::once((slack, -1.0)));
-        push_row(&mut entries, -g);
-        kept.push(i);
+            .copied()
+            .chain(std::iter::once((slack, -1.0)));
+        push_row(&mut entries, -rows.values[i]);
     }
     let nonlinear_count = kept.len();
     // Linear rows: a (x + d) ≤ b  →  a d ≤ b − a x.
@@ -535,10 +626,14 @@ fn solve_subproblem(
     if d.iter().any(|v| !v.is_finite()) {
         return None;
     }
+    // Interior-point multipliers of inactive rows are tiny but not zero: keep the ones that
+    // matter, so that the Lagrangian Hessian is built from the active samples only.
+    let z = &sol.z[..nonlinear_count];
+    let largest = z.iter().copied().fold(0.0_f64, f64::max);
     let row_multipliers = kept
         .iter()
-        .zip(&sol.z[..nonlinear_count])
-        .filter(|(_, &z)| z > 1e-12)
+        .zip(z)
+        .filter(|(_, &z)| z > 1e-7 * largest && z > 1e-12)
         .map(|(&i, &z)| (i, z))
         .collect();
     Some(Step {
@@ -733,6 +828,77 @@ mod tests {
         );
         assert_eq!(r.status, SqpStatus::Infeasible, "{r:?}");
         assert!(r.best_feasible.is_none());
+    }
+
+    /// Minimise x + y inside a polygon of many tangent rows around the unit disk (nonlinear
+    /// rows in name only), so that most rows are far from the step.
+    struct Polygon {
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        sides: usize,
+    }
+
+    impl Nlp for Polygon {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn objective(&self) -> &[f64] {
+            &[1.0, 1.0]
+        }
+        fn bounds(&self) -> (&[f64], &[f64]) {
+            (&self.lo, &self.hi)
+        }
+        fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
+            &[]
+        }
+        fn rows(&self, x: &[f64]) -> Rows {
+            let mut r = Rows::with_capacity(self.sides, 2 * self.sides);
+            for k in 0..self.sides {
+                let a = 2.0 * std::f64::consts::PI * k as f64 / self.sides as f64;
+                let (c, s) = (a.cos(), a.sin());
+                r.push(c * x[0] + s * x[1] - 1.0, [(0, c), (1, s)]);
+            }
+            r
+        }
+    }
+
+    /// The working-set subproblem gives the step of the QP with every row in it.
+    #[test]
+    fn constraint_generation_matches_the_full_subproblem() {
+        let problem = Polygon {
+            lo: vec![-10.0; 2],
+            hi: vec![10.0; 2],
+            sides: 400,
+        };
+        let x = [0.3, -0.2];
+        let rows = problem.rows(&x);
+        let hessian = DenseSym::scaled_identity(2, 0.05);
+        let scaling = [1.0, 1.0];
+        let (lo, hi) = problem.bounds();
+        for radius in [0.05, 0.5, 3.0] {
+            let all: Vec<usize> = (0..rows.values.len()).collect();
+            let full = solve_qp(
+                &problem, &x, &rows, &all, &hessian, radius, &scaling, 1.0, lo, hi,
+            )
+            .expect("full QP");
+            let generated =
+                solve_subproblem(&problem, &x, &rows, &hessian, radius, &scaling, 1.0, lo, hi)
+                    .expect("working-set QP");
+            for (a, b) in full.d.iter().zip(&generated.d) {
+                assert!(
+                    (a - b).abs() < 1e-6,
+                    "radius {radius}: {:?} vs {:?}",
+                    full.d,
+                    generated.d
+                );
+            }
+            // The binding rows are the same and few.
+            assert!(
+                generated.row_multipliers.len() <= 4,
+                "{:?}",
+                generated.row_multipliers
+            );
+        }
     }
 
     #[test]
