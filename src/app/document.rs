@@ -108,6 +108,48 @@ impl Document {
         }
     }
 
+    /// Like [`Document::commit`], but never merged with the edit before (a structural edit such
+    /// as adding or deleting a point or an obstacle is its own undo step).
+    pub fn commit_step(&mut self, now_s: f64) -> bool {
+        self.last_commit_s = None;
+        let changed = self.commit(now_s);
+        // The next quick edit must not merge into this one either.
+        if changed {
+            self.last_commit_s = None;
+        }
+        changed
+    }
+
+    /// Checks the draft and, when valid, folds it into the last undo step (the rest of a drag:
+    /// however long it takes, a drag is one step). Returns true when the scene changed.
+    pub fn commit_merged(&mut self) -> bool {
+        if &self.draft == self.scene.doc() {
+            return false;
+        }
+        match Scene::from_doc(self.draft.clone(), self.scene.source_name()) {
+            Ok(new_scene) => {
+                if self.undo.is_empty() {
+                    self.undo.push(self.scene.doc().clone());
+                }
+                self.redo.clear();
+                self.replace_scene(new_scene);
+                true
+            }
+            Err(e) => {
+                self.error = Some(e.to_string());
+                false
+            }
+        }
+    }
+
+    /// Replaces the scene with `scene` (an undo step), e.g. a new scene from the default.
+    pub fn replace(&mut self, scene: Scene) {
+        self.undo.push(self.scene.doc().clone());
+        self.redo.clear();
+        self.last_commit_s = None;
+        self.replace_scene(scene);
+    }
+
     /// Goes back one edit. Returns true when the scene changed.
     pub fn undo(&mut self) -> bool {
         let Some(doc) = self.undo.pop() else {
@@ -240,7 +282,16 @@ pub fn materialize_points(doc: &mut SceneDoc, control: &[[f64; 4]]) {
         .path
         .get_or_insert_with(|| spanned(PathDoc::default()))
         .get_mut();
-    if path.points.is_some() || control.len() < 3 {
+    let expected = path
+        .control_points
+        .as_ref()
+        .map(|n| *n.get_ref())
+        .and_then(|n| usize::try_from(n).ok());
+    // A polygon of another size belongs to an older scene (Np just changed): wait for the new one.
+    if path.points.is_some()
+        || control.len() < 3
+        || expected.is_some_and(|n| n + 2 != control.len())
+    {
         return;
     }
     let interior = &control[1..control.len() - 1];

@@ -1,21 +1,29 @@
-//! The interactive editor (eframe): a 3D viewport, the scene as numbers, live re-planning on a
-//! background thread, plots, playback and undo.
+//! The interactive editor (eframe): a 3D viewport with selection and dragging, the scene as
+//! numbers, live re-planning on a background thread, plots, playback, undo, files (open, save,
+//! recent, CSV and PNG export) and an unsaved-changes dialog.
 //!
 //! The layer is thin glue: numerics live in [`crate::planner`], drawing in [`crate::render`]
 //! (through [`crate::draw`]); this module only moves data between them and the user.
 
-mod document;
+mod dialogs;
+pub mod document;
 mod editor;
+pub mod edits;
 mod frame_timer;
+pub mod picking;
 mod plots;
+pub mod recent;
 mod scene_panel;
 mod solve_state;
 mod viewport;
 pub mod worker;
 
+pub use dialogs::{PendingAction, UnsavedChoice};
 pub use document::Document;
-pub use editor::EditorApp;
-pub use plots::PlotKind;
+pub use editor::{EditorApp, EditorOptions, PLAYBACK_SPEEDS};
+pub use picking::Pick;
+pub use plots::{PlotKind, Plots};
+pub use recent::RecentFiles;
 pub use solve_state::SolveState;
 pub use viewport::{Viewport, ViewportAction};
 pub use worker::{Worker, WorkerEvent};

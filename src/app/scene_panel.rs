@@ -4,7 +4,9 @@
 use super::document::{
     materialize_points, path_mode, set_free_count, set_path_mode, spanned, sync_imposed_ends,
 };
-use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc};
+use super::edits::set_box_size;
+use super::picking::Pick;
+use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc, ShapeKind};
 use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS};
 use eframe::egui;
 use toml::Spanned;
@@ -61,8 +63,14 @@ fn pose_ui(ui: &mut egui::Ui, name: &str, pose: &mut Spanned<PoseDoc>) -> bool {
 /// Shows the scene's numbers; returns true when the draft changed.
 ///
 /// `control` is the first segment's current path control polygon (start and goal included),
-/// used to list a free path's points when the file does not.
-pub fn scene_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool {
+/// used to list a free path's points when the file does not. Clicking a point's or an
+/// obstacle's name selects it.
+pub fn scene_ui(
+    ui: &mut egui::Ui,
+    doc: &mut SceneDoc,
+    control: &[[f64; 4]],
+    selection: &mut Option<Pick>,
+) -> bool {
     let mut changed = false;
     egui::CollapsingHeader::new("start and goal")
         .default_open(true)
@@ -76,18 +84,23 @@ pub fn scene_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> 
         });
     egui::CollapsingHeader::new("path")
         .default_open(true)
-        .show(ui, |ui| changed |= path_ui(ui, doc, control));
+        .show(ui, |ui| changed |= path_ui(ui, doc, control, selection));
     egui::CollapsingHeader::new(format!("obstacles ({})", doc.obstacles.len()))
         .default_open(true)
         .show(ui, |ui| {
             for (i, obstacle) in doc.obstacles.iter_mut().enumerate() {
-                changed |= obstacle_ui(ui, i, obstacle.get_mut());
+                changed |= obstacle_ui(ui, i, obstacle.get_mut(), selection);
             }
         });
     changed
 }
 
-fn path_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool {
+fn path_ui(
+    ui: &mut egui::Ui,
+    doc: &mut SceneDoc,
+    control: &[[f64; 4]],
+    selection: &mut Option<Pick>,
+) -> bool {
     let mut changed = false;
     let mode = path_mode(doc);
     let free_count = doc
@@ -164,7 +177,14 @@ fn path_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool 
             for (i, point) in points.get_mut().iter_mut().enumerate() {
                 let point = point.get_mut();
                 let name = format!("point {}", i + 1);
-                ui.label(&name);
+                let pick = Pick::Point(i + 1);
+                if ui
+                    .selectable_label(*selection == Some(pick), &name)
+                    .on_hover_text("select")
+                    .clicked()
+                {
+                    *selection = Some(pick);
+                }
                 changed |= vec3_ui(ui, &name, point.position.get_mut());
                 let mut yaw = point
                     .yaw_rad
@@ -188,14 +208,46 @@ fn path_ui(ui: &mut egui::Ui, doc: &mut SceneDoc, control: &[[f64; 4]]) -> bool 
     changed
 }
 
-fn obstacle_ui(ui: &mut egui::Ui, index: usize, obstacle: &mut ObstacleDoc) -> bool {
+fn obstacle_ui(
+    ui: &mut egui::Ui,
+    index: usize,
+    obstacle: &mut ObstacleDoc,
+    selection: &mut Option<Pick>,
+) -> bool {
     let name = format!(
         "obstacle {} ({})",
         index + 1,
         obstacle.shape.get_ref().name()
     );
     let mut changed = false;
-    ui.label(&name);
+    let pick = Pick::Obstacle(index);
+    if ui
+        .selectable_label(*selection == Some(pick), &name)
+        .on_hover_text("select")
+        .clicked()
+    {
+        *selection = Some(pick);
+    }
+    if *obstacle.shape.get_ref() == ShapeKind::Box {
+        let size = match (obstacle.min.as_ref(), obstacle.max.as_ref()) {
+            (Some(a), Some(b)) => {
+                let (a, b) = (a.get_ref(), b.get_ref());
+                Some([0, 1, 2].map(|c| (b[c] - a[c]).abs()))
+            }
+            _ => None,
+        };
+        if let Some(mut size) = size {
+            let short = format!("obstacle {}", index + 1);
+            let mut resized = false;
+            ui.horizontal(|ui| {
+                ui.label("size");
+                resized = vec3_ui(ui, &format!("{short} size"), &mut size);
+            });
+            if resized && set_box_size(obstacle, size) {
+                changed = true;
+            }
+        }
+    }
     ui.horizontal_wrapped(|ui| {
         let short = format!("obstacle {}", index + 1);
         for (key, value) in [

@@ -22,12 +22,26 @@ pub struct SolveState {
     pub violation: f64,
     /// Plans finished since the editor started (every finished re-plan counts).
     pub finished_count: usize,
+    /// Grows whenever [`SolveState::trajectory`] or the history may have changed (plots and the
+    /// drawn path are rebuilt only then).
+    pub version: u64,
     started_at: Option<Instant>,
 }
 
 impl SolveState {
+    /// Forgets everything about the previous scene (another scene was opened); the version
+    /// keeps growing.
+    pub fn reset(&mut self) {
+        *self = SolveState {
+            version: self.version + 1,
+            finished_count: self.finished_count,
+            ..SolveState::default()
+        };
+    }
+
     /// A new solve was requested; `warm` is the trajectory it starts from.
     pub fn restart(&mut self, warm: Option<Trajectory>) {
+        self.version += 1;
         self.running = true;
         self.history.clear();
         self.iteration = 0;
@@ -38,6 +52,7 @@ impl SolveState {
 
     /// Folds in an event of the current request.
     pub fn apply(&mut self, event: WorkerEvent, vehicle: &Vehicle) {
+        self.version += 1;
         match event {
             WorkerEvent::Iterate {
                 route,

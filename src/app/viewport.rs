@@ -1,12 +1,15 @@
 //! The 3D viewport: the renderer draws into the app's own texture (MSAA + depth), egui shows it
-//! as an image, and mouse input orbits, pans, zooms or drags control points.
+//! as an image, and mouse input orbits, pans, zooms, selects, drags (freely on the plane facing
+//! the camera or along a held world axis) and resizes.
 //!
 //! Rendering into an own texture works both in a window and in `egui_kittest`, whose egui pass
 //! has no depth attachment. GPU failures are shown in the viewport and logged once; they never
 //! panic.
 
+use super::picking::{axis_parameter, pick, Pick};
 use crate::render::{
-    ray_plane_intersection, ray_sphere_hit, Camera, DrawScene, RenderTargets, Renderer,
+    ray_plane_intersection, Camera, DrawScene, OffscreenTarget, Ray, RenderTargets, RenderedImage,
+    Renderer,
 };
 use eframe::egui;
 use eframe::egui_wgpu::{self, wgpu};
@@ -15,21 +18,27 @@ use glam::{Vec2, Vec3};
 /// MSAA samples of the 3D view.
 const SAMPLES: u32 = 4;
 
-/// Pick radius of a control handle (m).
-const HANDLE_PICK_RADIUS_M: f32 = 0.35;
-
 /// Orbit speed (rad per point dragged).
 const ORBIT_RAD_PER_POINT: f32 = 0.008;
 
 /// What the user did to the scene in the viewport this frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ViewportAction {
-    /// Control point `index` (of the first segment's path, start = 0) was dragged to `position`.
-    MovePoint {
-        /// Index in [`DrawScene::control_points`].
-        index: usize,
+    /// A click selected this (or nothing: a click on empty space).
+    Select(Option<Pick>),
+    /// The dragged thing should now be at `position` (its centre, world m).
+    Move {
+        /// What is dragged.
+        pick: Pick,
         /// New position (world, m).
         position: [f64; 3],
+    },
+    /// Shift+wheel over the selected obstacle: scale it by `factor`.
+    ScaleObstacle {
+        /// Obstacle index.
+        index: usize,
+        /// Size factor (> 0).
+        factor: f64,
     },
 }
 
@@ -39,12 +48,55 @@ struct Gpu {
     texture_id: egui::TextureId,
 }
 
-struct PointDrag {
-    index: usize,
-    /// Point on the drag plane where the handle was.
-    anchor: Vec3,
+/// A drag of a handle, marker or obstacle. The drag runs in modes (free on the plane facing the
+/// camera, or along one world axis); each mode starts from where the thing was when it began.
+struct Drag {
+    pick: Pick,
     /// Normal of the drag plane (the camera's forward when the drag began).
     normal: Vec3,
+    /// World axis the motion is held to (0, 1, 2 for x, y, z), if any.
+    axis: Option<usize>,
+    /// Position of the dragged thing when the current mode began.
+    base: Vec3,
+    /// Grab offset on the plane (free mode) or along the axis (axis mode, in `.x`).
+    grab: Vec3,
+    /// Position last asked for.
+    last: Vec3,
+}
+
+const AXES: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
+
+impl Drag {
+    /// Starts a mode (free or along `axis`) from the last position under `ray`.
+    fn begin_mode(&mut self, axis: Option<usize>, ray: &Ray) -> bool {
+        self.axis = axis;
+        self.base = self.last;
+        match axis {
+            None => match ray_plane_intersection(ray, self.base, self.normal) {
+                Some((_, hit)) => self.grab = hit - self.base,
+                None => return false,
+            },
+            Some(a) => match axis_parameter(ray, self.base, AXES[a]) {
+                Some(s) => self.grab = Vec3::new(s, 0.0, 0.0),
+                None => return false,
+            },
+        }
+        true
+    }
+
+    /// Where the thing goes for `ray` in the current mode.
+    fn update(&mut self, ray: &Ray) -> Option<Vec3> {
+        let position = match self.axis {
+            None => ray_plane_intersection(ray, self.base, self.normal)
+                .map(|(_, hit)| hit - self.grab)?,
+            Some(a) => {
+                let s = axis_parameter(ray, self.base, AXES[a])?;
+                self.base + AXES[a] * (s - self.grab.x)
+            }
+        };
+        self.last = position;
+        Some(position)
+    }
 }
 
 /// The 3D view and its camera.
@@ -54,9 +106,12 @@ pub struct Viewport {
     /// The orbit camera.
     pub camera: Camera,
     framed: bool,
-    drag: Option<PointDrag>,
-    /// The handle under the pointer, if any.
-    pub hovered_point: Option<usize>,
+    drag: Option<Drag>,
+    /// What is under the pointer, if anything.
+    pub hovered: Option<Pick>,
+    /// The view's size in points and where it was on screen last frame.
+    rect: egui::Rect,
+    size_px: [u32; 2],
 }
 
 impl Default for Viewport {
@@ -74,7 +129,9 @@ impl Viewport {
             camera: Camera::default(),
             framed: false,
             drag: None,
-            hovered_point: None,
+            hovered: None,
+            rect: egui::Rect::NOTHING,
+            size_px: [0, 0],
         }
     }
 
@@ -88,12 +145,33 @@ impl Viewport {
         self.error.as_deref()
     }
 
-    /// Draws `scene` into the available space and handles mouse input.
+    /// Where the view was on screen last frame (points).
+    pub fn rect(&self) -> egui::Rect {
+        self.rect
+    }
+
+    /// The screen position (points) where `world` appears in the view, if in front of the eye.
+    pub fn screen_position(&self, world: Vec3) -> Option<egui::Pos2> {
+        let size = Vec2::new(self.rect.width(), self.rect.height());
+        let p = self.camera.project(world, size)?;
+        Some(self.rect.min + egui::vec2(p.x, p.y))
+    }
+
+    /// Whether a drag is in progress.
+    pub fn is_dragging(&self) -> bool {
+        self.drag.is_some()
+    }
+
+    /// Draws `scene` into the available space and handles mouse input. `selected` is the
+    /// editor's selection (Shift+wheel resizes a selected obstacle); interior control handles
+    /// are picked only when `points_editable`.
     pub fn viewport_ui(
         &mut self,
         ui: &mut egui::Ui,
         render_state: Option<&egui_wgpu::RenderState>,
         scene: &DrawScene,
+        selected: Option<Pick>,
+        points_editable: bool,
     ) -> Option<ViewportAction> {
         let size_points = ui.available_size().max(egui::vec2(16.0, 16.0));
         let ppp = ui.ctx().pixels_per_point();
@@ -101,6 +179,7 @@ impl Viewport {
             ((size_points.x * ppp).round() as u32).max(1),
             ((size_points.y * ppp).round() as u32).max(1),
         ];
+        self.size_px = size_px;
         let viewport = Vec2::new(size_points.x, size_points.y);
         if !self.framed {
             self.camera.frame_bounds(
@@ -136,7 +215,17 @@ impl Viewport {
                 response
             }
         };
-        self.input(ui, &response, scene, viewport)
+        self.rect = response.rect;
+        if let Some(axis) = self.drag.as_ref().and_then(|d| d.axis) {
+            ui.painter().text(
+                response.rect.left_top() + egui::vec2(8.0, 8.0),
+                egui::Align2::LEFT_TOP,
+                format!("along {}", ["x", "y", "z"][axis]),
+                egui::FontId::proportional(14.0),
+                ui.visuals().strong_text_color(),
+            );
+        }
+        self.input(ui, &response, scene, viewport, selected, points_editable)
     }
 
     fn input(
@@ -145,48 +234,78 @@ impl Viewport {
         response: &egui::Response,
         scene: &DrawScene,
         viewport: Vec2,
+        selected: Option<Pick>,
+        points_editable: bool,
     ) -> Option<ViewportAction> {
         let rect = response.rect;
+        let local = |p: egui::Pos2| Vec2::new(p.x - rect.min.x, p.y - rect.min.y);
         let pointer = response
             .hover_pos()
             .or_else(|| response.interact_pointer_pos())
-            .map(|p| Vec2::new(p.x - rect.min.x, p.y - rect.min.y));
-        self.hovered_point = pointer.and_then(|p| pick(&self.camera, scene, p, viewport));
+            .map(local);
+        let camera = self.camera;
+        let ray_at = |p: Vec2| camera.world_from_pixel_ray(p, viewport);
+        self.hovered = pointer.and_then(|p| pick(scene, &ray_at(p), points_editable));
+        let mut action = None;
 
         if response.hovered() {
-            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            let (scroll, shift) = ui.input(|i| {
+                let d = i.smooth_scroll_delta;
+                (d.x + d.y, i.modifiers.shift)
+            });
             if scroll != 0.0 {
-                self.camera.zoom((-scroll * 0.002).exp());
+                match selected {
+                    Some(Pick::Obstacle(index)) if shift => {
+                        action = Some(ViewportAction::ScaleObstacle {
+                            index,
+                            factor: f64::from((scroll * 0.002).exp()),
+                        });
+                    }
+                    _ if !shift => self.camera.zoom((-scroll * 0.002).exp()),
+                    _ => {}
+                }
             }
         }
-        if response.drag_started_by(egui::PointerButton::Primary) {
-            let press = ui
-                .input(|i| i.pointer.press_origin())
-                .map(|p| Vec2::new(p.x - rect.min.x, p.y - rect.min.y));
-            self.drag = press
-                .and_then(|p| pick(&self.camera, scene, p, viewport))
-                .and_then(|index| {
-                    let handle = scene.control_points.get(index)?;
-                    Some(PointDrag {
-                        index,
-                        anchor: handle.position,
-                        normal: self.camera.forward(),
-                    })
-                });
+        if response.clicked_by(egui::PointerButton::Primary) {
+            action = Some(ViewportAction::Select(self.hovered));
         }
-        let mut action = None;
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            let press = ui.input(|i| i.pointer.press_origin()).map(local);
+            self.drag = press.and_then(|p| {
+                let ray = ray_at(p);
+                let picked = pick(scene, &ray, points_editable)?;
+                let position = picked.position(scene)?;
+                let mut drag = Drag {
+                    pick: picked,
+                    normal: self.camera.forward(),
+                    axis: None,
+                    base: position,
+                    grab: Vec3::ZERO,
+                    last: position,
+                };
+                drag.begin_mode(held_axis(ui), &ray).then_some(drag)
+            });
+            if let Some(drag) = &self.drag {
+                action = Some(ViewportAction::Select(Some(drag.pick)));
+            }
+        }
         if response.dragged_by(egui::PointerButton::Primary) {
-            match (&self.drag, pointer) {
+            let axis = held_axis(ui);
+            match (self.drag.as_mut(), pointer) {
                 (Some(drag), Some(p)) => {
                     let ray = self.camera.world_from_pixel_ray(p, viewport);
-                    if let Some((_, hit)) = ray_plane_intersection(&ray, drag.anchor, drag.normal) {
-                        action = Some(ViewportAction::MovePoint {
-                            index: drag.index,
+                    if axis != drag.axis && !drag.begin_mode(axis, &ray) {
+                        drag.axis = None;
+                    }
+                    if let Some(hit) = drag.update(&ray) {
+                        action = Some(ViewportAction::Move {
+                            pick: drag.pick,
                             position: [f64::from(hit.x), f64::from(hit.y), f64::from(hit.z)],
                         });
                     }
                 }
-                _ => {
+                (Some(_), None) => {}
+                (None, _) => {
                     let d = response.drag_delta();
                     self.camera
                         .orbit(-d.x * ORBIT_RAD_PER_POINT, d.y * ORBIT_RAD_PER_POINT);
@@ -206,6 +325,30 @@ impl Viewport {
             self.reframe();
         }
         action
+    }
+
+    /// Renders `scene` off screen at the view's size and camera (for a screenshot).
+    ///
+    /// # Errors
+    /// Before the first frame, or on a GPU error.
+    pub fn capture(
+        &mut self,
+        rs: &egui_wgpu::RenderState,
+        scene: &DrawScene,
+    ) -> Result<RenderedImage, String> {
+        let [width, height] = self.size_px;
+        if width == 0 || height == 0 {
+            return Err("the 3D view has not been shown yet".to_owned());
+        }
+        let target = OffscreenTarget::new(&rs.device, width, height, SAMPLES)
+            .map_err(|e| format!("screenshot: {e}"))?;
+        let renderer = match self.gpu.as_mut() {
+            Some(gpu) => &mut gpu.renderer,
+            None => return Err("the 3D view has no GPU renderer".to_owned()),
+        };
+        target
+            .render(&rs.device, &rs.queue, renderer, scene, &self.camera)
+            .map_err(|e| format!("screenshot: {e}"))
     }
 
     /// Renders into the own texture (created or resized as needed); `None` after a GPU error.
@@ -279,17 +422,11 @@ impl Viewport {
     }
 }
 
-/// The nearest control handle under `pixel` (viewport points, top-left origin).
-fn pick(camera: &Camera, scene: &DrawScene, pixel: Vec2, viewport: Vec2) -> Option<usize> {
-    let ray = camera.world_from_pixel_ray(pixel, viewport);
-    let last = scene.control_points.len().saturating_sub(1);
-    scene
-        .control_points
-        .iter()
-        .enumerate()
-        // Start and goal are edited in the side panel, not dragged.
-        .filter(|(i, _)| *i != 0 && *i != last)
-        .filter_map(|(i, h)| ray_sphere_hit(&ray, h.position, HANDLE_PICK_RADIUS_M).map(|t| (i, t)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
+/// The world axis held down (X, Y or Z key) to constrain a drag, if any.
+fn held_axis(ui: &egui::Ui) -> Option<usize> {
+    ui.input(|i| {
+        [egui::Key::X, egui::Key::Y, egui::Key::Z]
+            .iter()
+            .position(|k| i.key_down(*k))
+    })
 }
