@@ -107,6 +107,8 @@ pub struct EditorApp {
     draw_cache: Option<DrawCache>,
     /// Whether the running drag already made its undo step.
     drag_step_open: bool,
+    /// Print frame-work statistics to stderr once a second (`QUADPLAN_FRAME_STATS`).
+    frame_stats: bool,
 }
 
 impl EditorApp {
@@ -155,6 +157,7 @@ impl EditorApp {
             selection: None,
             draw_cache: None,
             drag_step_open: false,
+            frame_stats: std::env::var_os("QUADPLAN_FRAME_STATS").is_some(),
         }
     }
 
@@ -875,6 +878,20 @@ impl EditorApp {
             }
             self.draw_cache = Some(DrawCache { key, scene });
         }
+        // An undo can take away what was selected.
+        let problem = self.document.scene().problem();
+        let last = problem
+            .segments
+            .first()
+            .map_or(0, |s| s.path.control().len().saturating_sub(1));
+        let exists = match self.selection {
+            Some(Pick::Point(k)) => k > 0 && k < last,
+            Some(Pick::Obstacle(i)) => i < problem.obstacles.len(),
+            _ => true,
+        };
+        if !exists {
+            self.selection = None;
+        }
         let t_s = self.playback.t_s;
         let vehicle = self.solve.trajectory().map(|t| vehicle_pose(t, t_s));
         let selection = self.selection;
@@ -983,5 +1000,11 @@ impl eframe::App for EditorApp {
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }
         self.frame_timer.record(started);
+        if self.frame_stats {
+            let note = if self.solve.running { " (solving)" } else { "" };
+            if let Some(line) = self.frame_timer.report(note) {
+                eprintln!("{line}");
+            }
+        }
     }
 }

@@ -1,5 +1,6 @@
 //! How long the UI thread works on a frame (the solver runs elsewhere): a running mean and the
-//! worst frame of the last second, shown in the editor's top bar.
+//! worst frame of the last second, shown in the editor's top bar. With `QUADPLAN_FRAME_STATS`
+//! set, the editor also prints one line per second to stderr (for measuring under Xvfb).
 
 use std::time::{Duration, Instant};
 
@@ -7,6 +8,7 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Default)]
 pub struct FrameTimer {
     window: Vec<(Instant, Duration)>,
+    last_report: Option<Instant>,
 }
 
 impl FrameTimer {
@@ -33,6 +35,22 @@ impl FrameTimer {
             .iter()
             .map(|(_, d)| d.as_secs_f64() * 1e3)
             .fold(0.0, f64::max)
+    }
+
+    /// Once a second: a line with the window's frame count, mean and worst (for logs).
+    pub fn report(&mut self, note: &str) -> Option<String> {
+        let now = Instant::now();
+        let last = *self.last_report.get_or_insert(now);
+        if now.duration_since(last) < Duration::from_secs(1) {
+            return None;
+        }
+        self.last_report = Some(now);
+        Some(format!(
+            "frame work: {} frames, mean {:.2} ms, max {:.2} ms{note}",
+            self.window.len(),
+            self.mean_ms(),
+            self.max_ms()
+        ))
     }
 
     /// The overlay text.
