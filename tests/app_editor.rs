@@ -669,10 +669,8 @@ fn the_window_matches_its_snapshot() {
         let rect = harness.get_by_label_contains(text).rect();
         harness.mask(rect);
     }
-    // lavapipe's rasterisation of the 3D view differs slightly between versions and thread
-    // counts: a few thousand anti-aliased edge pixels may differ.
-    let options = SnapshotOptions::new()
-        .threshold(2.0)
-        .max_failed_pixels(4000);
+    // Software rasterisers may differ on a few edge pixels of the 3D view (rendering with 4x
+    // instead of 1x MSAA changes thousands, a moved widget more).
+    let options = SnapshotOptions::new().max_failed_pixels(500);
     harness.snapshot_options("editor_window", &options);
 }

@@ -915,7 +915,11 @@ impl EditorApp {
 impl eframe::App for EditorApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let started = std::time::Instant::now();
+        if self.frame_stats {
+            self.frame_timer.begin(started);
+        }
         self.poll_worker();
+        self.frame_timer.section("poll");
         let now_s = ui.input(|i| i.time);
         if ui.input(|i| i.viewport().close_requested())
             && !self.allow_close
@@ -930,6 +934,7 @@ impl eframe::App for EditorApp {
         }
 
         egui::Panel::top("quadplan top").show(ui, |ui| self.top_ui(ui, now_s));
+        self.frame_timer.section("top");
 
         let control = self.control_polygon();
         egui::Panel::left("quadplan scene")
@@ -943,6 +948,7 @@ impl eframe::App for EditorApp {
                 });
             });
 
+        self.frame_timer.section("side");
         let total_s = self.solve.trajectory().map_or(0.0, |t| t.duration_s());
         egui::Panel::bottom("quadplan plots")
             .default_size(220.0)
@@ -957,9 +963,11 @@ impl eframe::App for EditorApp {
                 );
             });
 
+        self.frame_timer.section("plots");
         let points_editable = path_mode(self.document.draft()) == PathMode::Free;
         let selection = self.selection;
         self.refresh_draw_scene();
+        self.frame_timer.section("draw");
         let action = egui::CentralPanel::default()
             .show(ui, |ui| {
                 let scene = self.draw_cache.as_ref().map(|c| &c.scene);
@@ -975,6 +983,11 @@ impl eframe::App for EditorApp {
                 }
             })
             .inner;
+        self.frame_timer.section("view");
+        let [prepare, encode, submit] = self.viewport.render_ms;
+        self.frame_timer.add_section("view prepare", prepare);
+        self.frame_timer.add_section("view encode", encode);
+        self.frame_timer.add_section("view submit", submit);
         if let Some(action) = action {
             self.apply_viewport_action(action, now_s);
         }
@@ -995,6 +1008,7 @@ impl eframe::App for EditorApp {
         }
 
         self.replan_if_changed();
+        self.frame_timer.section("rest");
         if self.solve.running {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));

@@ -15,8 +15,19 @@ use eframe::egui;
 use eframe::egui_wgpu::{self, wgpu};
 use glam::{Vec2, Vec3};
 
-/// MSAA samples of the 3D view.
+/// MSAA samples of the 3D view on a GPU. A software adapter (lavapipe, llvmpipe) renders
+/// inside `queue.submit` on the UI thread's time, where 4x MSAA costs several ms a frame: it
+/// gets 1 sample.
 const SAMPLES: u32 = 4;
+
+/// The sample count for the adapter behind `rs`.
+fn sample_count(rs: &egui_wgpu::RenderState) -> u32 {
+    if rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+        1
+    } else {
+        SAMPLES
+    }
+}
 
 /// Orbit speed (rad per point dragged).
 const ORBIT_RAD_PER_POINT: f32 = 0.008;
@@ -46,6 +57,8 @@ struct Gpu {
     renderer: Renderer,
     targets: RenderTargets,
     texture_id: egui::TextureId,
+    /// What the texture shows now: a frame with the same scene and camera is not drawn again.
+    shown: Option<(DrawScene, Camera)>,
 }
 
 /// A drag of a handle, marker or obstacle. The drag runs in modes (free on the plane facing the
@@ -112,6 +125,8 @@ pub struct Viewport {
     /// The view's size in points and where it was on screen last frame.
     rect: egui::Rect,
     size_px: [u32; 2],
+    /// Time of the last render's prepare, encode and submit (ms).
+    pub render_ms: [f64; 3],
 }
 
 impl Default for Viewport {
@@ -132,6 +147,7 @@ impl Viewport {
             hovered: None,
             rect: egui::Rect::NOTHING,
             size_px: [0, 0],
+            render_ms: [0.0; 3],
         }
     }
 
@@ -340,14 +356,21 @@ impl Viewport {
         if width == 0 || height == 0 {
             return Err("the 3D view has not been shown yet".to_owned());
         }
-        let target = OffscreenTarget::new(&rs.device, width, height, SAMPLES)
-            .map_err(|e| format!("screenshot: {e}"))?;
-        let renderer = match self.gpu.as_mut() {
-            Some(gpu) => &mut gpu.renderer,
-            None => return Err("the 3D view has no GPU renderer".to_owned()),
+        let Some(gpu) = self.gpu.as_mut() else {
+            return Err("the 3D view has no GPU renderer".to_owned());
         };
+        let target = OffscreenTarget::new(&rs.device, width, height, gpu.renderer.sample_count())
+            .map_err(|e| format!("screenshot: {e}"))?;
+        // The renderer's buffers now hold the screenshot's frame: draw the view again.
+        gpu.shown = None;
         target
-            .render(&rs.device, &rs.queue, renderer, scene, &self.camera)
+            .render(
+                &rs.device,
+                &rs.queue,
+                &mut gpu.renderer,
+                scene,
+                &self.camera,
+            )
             .map_err(|e| format!("screenshot: {e}"))
     }
 
@@ -362,13 +385,14 @@ impl Viewport {
             return None;
         }
         let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+        let samples = sample_count(rs);
         let needs_targets = self
             .gpu
             .as_ref()
             .is_none_or(|g| g.targets.size() != size_px);
         if needs_targets {
             let targets =
-                match RenderTargets::new(&rs.device, size_px[0], size_px[1], format, SAMPLES) {
+                match RenderTargets::new(&rs.device, size_px[0], size_px[1], format, samples) {
                     Ok(t) => t,
                     Err(e) => return self.fail(format!("3D view: {e}")),
                 };
@@ -381,9 +405,10 @@ impl Viewport {
                         gpu.texture_id,
                     );
                     gpu.targets = targets;
+                    gpu.shown = None;
                 }
                 None => {
-                    let renderer = match Renderer::new(&rs.device, format, SAMPLES) {
+                    let renderer = match Renderer::new(&rs.device, format, samples) {
                         Ok(r) => r,
                         Err(e) => return self.fail(format!("3D view: {e}")),
                     };
@@ -396,13 +421,24 @@ impl Viewport {
                         renderer,
                         targets,
                         texture_id,
+                        shown: None,
                     });
                 }
             }
         }
         let gpu = self.gpu.as_mut()?;
+        if gpu
+            .shown
+            .as_ref()
+            .is_some_and(|(s, c)| s == scene && *c == self.camera)
+        {
+            self.render_ms = [0.0; 3];
+            return Some(gpu.texture_id);
+        }
+        let t0 = std::time::Instant::now();
         gpu.renderer
             .prepare(&rs.device, &rs.queue, scene, &self.camera, size_px);
+        let t1 = std::time::Instant::now();
         let mut encoder = rs
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -411,7 +447,13 @@ impl Viewport {
         let (color, resolve) = gpu.targets.color_attachment();
         gpu.renderer
             .render(&mut encoder, color, resolve, gpu.targets.depth_view());
-        rs.queue.submit([encoder.finish()]);
+        let commands = encoder.finish();
+        let t2 = std::time::Instant::now();
+        rs.queue.submit([commands]);
+        let t3 = std::time::Instant::now();
+        let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
+        self.render_ms = [ms(t0, t1), ms(t1, t2), ms(t2, t3)];
+        gpu.shown = Some((scene.clone(), self.camera));
         Some(gpu.texture_id)
     }
 
