@@ -674,3 +674,74 @@ fn the_window_matches_its_snapshot() {
     let options = SnapshotOptions::new().max_failed_pixels(500);
     harness.snapshot_options("editor_window", &options);
 }
+
+#[test]
+fn obstacles_are_selected_dragged_and_resized_in_the_view() {
+    let mut harness = harness("scenes/example1.toml");
+    run_until_solved(&mut harness);
+    harness.get_by_label("add box").click();
+    harness.step();
+    run_until_solved(&mut harness);
+    let center =
+        |h: &Harness<'static, EditorApp>| match h.state().document().scene().problem().obstacles[0]
+        {
+            quadplan::planner::obstacles::Obstacle::Box { min, max, .. } => {
+                [0, 1, 2].map(|c| 0.5 * (min[c] + max[c]))
+            }
+            _ => panic!("a box"),
+        };
+    let size =
+        |h: &Harness<'static, EditorApp>| match h.state().document().scene().problem().obstacles[0]
+        {
+            quadplan::planner::obstacles::Obstacle::Box { min, max, .. } => max[0] - min[0],
+            _ => panic!("a box"),
+        };
+    let before = center(&harness);
+    let screen = harness
+        .state()
+        .viewport()
+        .screen_position(Vec3::new(
+            before[0] as f32,
+            before[1] as f32,
+            before[2] as f32,
+        ))
+        .expect("in view");
+    harness.state_mut().select(None);
+    drag(&mut harness, screen, egui::vec2(50.0, 0.0), None);
+    assert_eq!(harness.state().selection(), Some(Pick::Obstacle(0)));
+    let after = center(&harness);
+    let moved: f64 = (0..3)
+        .map(|c| (after[c] - before[c]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(moved > 0.3, "moved {moved} m");
+    // Shift+wheel over the selected box makes it larger.
+    let s0 = size(&harness);
+    let at = harness
+        .state()
+        .viewport()
+        .screen_position(Vec3::new(after[0] as f32, after[1] as f32, after[2] as f32))
+        .expect("in view");
+    harness.hover_at(at);
+    harness.step();
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::SHIFT));
+    harness.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 100.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: egui::Modifiers::SHIFT,
+    });
+    harness.step();
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    harness.step();
+    assert!(size(&harness) > 1.1 * s0, "{} -> {}", s0, size(&harness));
+    // Undo: the resize, then the whole drag.
+    harness.state_mut().undo();
+    harness.step();
+    assert!((size(&harness) - s0).abs() < 1e-9);
+    harness.state_mut().undo();
+    harness.step();
+    let back = center(&harness);
+    assert!((0..3).all(|c| (back[c] - before[c]).abs() < 1e-9));
+}

@@ -265,21 +265,36 @@ impl Viewport {
         let mut action = None;
 
         if response.hovered() {
-            let (scroll, shift) = ui.input(|i| {
-                let d = i.smooth_scroll_delta;
-                (d.x + d.y, i.modifiers.shift)
+            // Shift+wheel resizes at once (unsmoothed, so that nothing is left to zoom with
+            // once Shift is released); the plain wheel zooms smoothly.
+            let (smooth, raw, shift) = ui.input(|i| {
+                let raw: f32 = i
+                    .events
+                    .iter()
+                    .filter_map(|e| match e {
+                        egui::Event::MouseWheel { unit, delta, .. } => {
+                            let per_unit = match unit {
+                                egui::MouseWheelUnit::Point => 1.0,
+                                egui::MouseWheelUnit::Line => 40.0,
+                                egui::MouseWheelUnit::Page => 400.0,
+                            };
+                            Some((delta.x + delta.y) * per_unit)
+                        }
+                        _ => None,
+                    })
+                    .sum();
+                let s = i.smooth_scroll_delta;
+                (s.x + s.y, raw, i.modifiers.shift)
             });
-            if scroll != 0.0 {
-                match selected {
-                    Some(Pick::Obstacle(index)) if shift => {
-                        action = Some(ViewportAction::ScaleObstacle {
-                            index,
-                            factor: f64::from((scroll * 0.002).exp()),
-                        });
-                    }
-                    _ if !shift => self.camera.zoom((-scroll * 0.002).exp()),
-                    _ => {}
+            match selected {
+                Some(Pick::Obstacle(index)) if shift && raw != 0.0 => {
+                    action = Some(ViewportAction::ScaleObstacle {
+                        index,
+                        factor: f64::from((raw * 0.002).exp()),
+                    });
                 }
+                _ if !shift && smooth != 0.0 => self.camera.zoom((-smooth * 0.002).exp()),
+                _ => {}
             }
         }
         if response.clicked_by(egui::PointerButton::Primary) {
