@@ -417,6 +417,10 @@ fn opened_and_saved_files_are_remembered() {
     harness.step();
     harness.step();
     harness.get_by_label(saved.to_str().expect("utf-8"));
+    // A recent file that is gone leaves the list when opening it fails.
+    std::fs::remove_file(&saved).expect("remove");
+    harness.state_mut().open(&saved);
+    assert_eq!(harness.state().recent_files().paths(), &recent[1..]);
     drop(harness);
 
     // A corrupt list is ignored with a message.

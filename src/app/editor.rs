@@ -105,6 +105,8 @@ pub struct EditorApp {
     config_dir: Option<PathBuf>,
     selection: Option<Pick>,
     draw_cache: Option<DrawCache>,
+    /// The window title last sent.
+    title: String,
     /// Whether the running drag already made its undo step.
     drag_step_open: bool,
     /// Print frame-work statistics to stderr once a second (`QUADPLAN_FRAME_STATS`).
@@ -157,6 +159,7 @@ impl EditorApp {
             selection: None,
             draw_cache: None,
             drag_step_open: false,
+            title: String::new(),
             frame_stats: std::env::var_os("QUADPLAN_FRAME_STATS").is_some(),
         }
     }
@@ -230,7 +233,16 @@ impl EditorApp {
                 self.file_message = Some(format!("opened {}", path.display()));
                 self.remember(path);
             }
-            Err(e) => self.file_message = Some(format!("not opened: {e}")),
+            Err(e) => {
+                self.file_message = Some(format!("not opened: {e}"));
+                // A recent file that is gone leaves the list.
+                if !path.exists() {
+                    if let Ok(absolute) = std::path::absolute(path) {
+                        self.recent.remove(&absolute);
+                        self.save_recent();
+                    }
+                }
+            }
         }
     }
 
@@ -314,6 +326,10 @@ impl EditorApp {
 
     fn remember(&mut self, path: &Path) {
         self.recent.push(path);
+        self.save_recent();
+    }
+
+    fn save_recent(&self) {
         if let Some(dir) = &self.config_dir {
             if let Err(e) = self.recent.save(dir) {
                 log::warn!("{e}");
@@ -808,7 +824,11 @@ impl EditorApp {
                 let control = self.control_polygon();
                 let draft = self.document.draft_mut();
                 let mut position = position;
-                if let Some(z) = draft.fixed_altitude_m.as_ref() {
+                // A planar scene's points, start and goal stay at its altitude.
+                if let (Some(z), false) = (
+                    draft.fixed_altitude_m.as_ref(),
+                    matches!(pick, Pick::Obstacle(_)),
+                ) {
                     position[2] = *z.get_ref();
                 }
                 let changed = match pick {
@@ -1008,6 +1028,16 @@ impl eframe::App for EditorApp {
         }
 
         self.replan_if_changed();
+        let unsaved = if self.has_unsaved_changes() { " *" } else { "" };
+        let title = format!(
+            "quadplan: {}{unsaved}",
+            self.document.scene().display_name()
+        );
+        if title != self.title {
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
         self.frame_timer.section("rest");
         if self.solve.running {
             ui.ctx()
