@@ -916,10 +916,9 @@ impl EditorApp {
         let vehicle = self.solve.trajectory().map(|t| vehicle_pose(t, t_s));
         let selection = self.selection;
         let hovered = self.viewport.hovered;
-        let cache = self.draw_cache.get_or_insert_with(|| DrawCache {
-            key,
-            scene: DrawScene::default(),
-        });
+        let Some(cache) = self.draw_cache.as_mut() else {
+            return;
+        };
         let scene = &mut cache.scene;
         scene.vehicle = vehicle;
         let lit = |p: Pick| hovered == Some(p) || selection == Some(p);
