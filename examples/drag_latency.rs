@@ -38,7 +38,11 @@ fn main() {
         let mut first = None;
         loop {
             let events = worker.poll();
-            if first.is_none() && events.iter().any(|e| matches!(e, WorkerEvent::Iterate { .. })) {
+            if first.is_none()
+                && events
+                    .iter()
+                    .any(|e| matches!(e, WorkerEvent::Iterate { .. }))
+            {
                 first = Some(asked.elapsed());
             }
             if let Some(WorkerEvent::Finished { plan, .. }) = events
