@@ -135,3 +135,12 @@ fn example1_fine_converges_and_improves_on_the_paper_sizes() {
     let plan = solve("example1-fine");
     assert_verified(&plan, 5.80);
 }
+
+#[test]
+fn example3_free_fine_goes_below_the_reference() {
+    // Nm 16 by continuation from Nm 4 (every route tried at the coarse size): reaches 6.242 s,
+    // below the reference's 6.30 s for the paper sizes and this planner's 6.291 s there.
+    let plan = solve("example3-free-fine");
+    assert_verified(&plan, 6.26);
+    assert!(plan.routes_tried >= 2);
+}

@@ -810,3 +810,26 @@ fn unreadable_file() {
         "{stderr}"
     );
 }
+
+#[test]
+fn solver_continuation_size() {
+    let text = edit(
+        BASE,
+        "samples = 30",
+        "samples = 30\ncoarse_motion_points = 0",
+    );
+    refused(
+        "coarse motion points",
+        &text,
+        line_of(&text, "coarse_motion_points"),
+        "solver.coarse_motion_points",
+        "",
+    );
+    let text = edit(
+        BASE,
+        "samples = 30",
+        "samples = 30\ncoarse_motion_points = 1",
+    );
+    let scene = scene::parse(&text, "ok.toml").unwrap();
+    assert_eq!(scene.plan_settings().coarse_motion_points, Some(1));
+}

@@ -26,6 +26,11 @@ pub struct PlanSettings {
     pub max_routes: usize,
     /// Solve routes and segments on several threads.
     pub parallel: bool,
+    /// Continuation in the motion profile's size: without a warm start, first solve with this
+    /// many free motion control points per segment (fewer than the problem's), then start the
+    /// full problem from that solution re-expressed with the full count. Richer profiles started
+    /// cold stop in poorer local optima.
+    pub coarse_motion_points: Option<usize>,
 }
 
 impl Default for PlanSettings {
@@ -37,6 +42,7 @@ impl Default for PlanSettings {
             tolerances: Tolerances::default(),
             max_routes: 6,
             parallel: true,
+            coarse_motion_points: None,
         }
     }
 }
@@ -168,6 +174,14 @@ pub fn plan(
     control: Control,
 ) -> Plan {
     let started = Instant::now();
+    if warm.is_none() {
+        if let Some(coarse) = settings
+            .coarse_motion_points
+            .filter(|&k| k >= 1 && problem.segments.iter().all(|s| k < s.motion_free))
+        {
+            return plan_coarse_to_fine(problem, settings, coarse, control, started);
+        }
+    }
     let candidates = starting_points(problem, settings, warm);
     let routes_tried = candidates.len();
     let warm_start = warm.is_some_and(|w| structure_matches(problem, w));
@@ -212,6 +226,39 @@ pub fn plan(
     best.routes_tried = routes_tried;
     best.solve_time = started.elapsed();
     best
+}
+
+/// Plans with `coarse` free motion control points, then the full problem warm from that
+/// solution with each motion profile resampled to its full size.
+fn plan_coarse_to_fine(
+    problem: &Problem,
+    settings: &PlanSettings,
+    coarse: usize,
+    control: Control,
+    started: Instant,
+) -> Plan {
+    let mut coarse_problem = problem.clone();
+    for spec in &mut coarse_problem.segments {
+        spec.motion_free = coarse;
+    }
+    let single = PlanSettings {
+        coarse_motion_points: None,
+        ..settings.clone()
+    };
+    let first = plan(&coarse_problem, &single, None, control);
+    if first.status == PlanStatus::Cancelled {
+        return first;
+    }
+    let mut start = first.trajectory.clone();
+    for (segment, spec) in start.segments.iter_mut().zip(&problem.segments) {
+        segment.motion = segment.motion.resampled(spec.motion_free);
+    }
+    let mut fine = plan(problem, &single, Some(&start), control);
+    fine.iterations += first.iterations;
+    fine.routes_tried = first.routes_tried;
+    fine.route = first.route;
+    fine.solve_time = started.elapsed();
+    fine
 }
 
 /// Starting segments for each candidate route.

@@ -118,6 +118,23 @@ impl Motion {
         Self::new(&free)
     }
 
+    /// This profile re-expressed with `free_count` free control points: its values at the new
+    /// basis's Greville abscissae (Schoenberg's quasi-interpolant, exact for straight pieces).
+    /// The values of a non-decreasing λ at increasing abscissae never decrease, so the result is
+    /// a valid (monotone) profile close to this one: the start of a finer solve from a coarse one.
+    pub fn resampled(&self, free_count: usize) -> Self {
+        let greville = Self::uniform(free_count).basis.greville();
+        let mut free: Vec<f64> = greville[MOTION_PINNED..greville.len() - MOTION_PINNED]
+            .iter()
+            .map(|&s| self.derivatives(s)[0].clamp(0.0, 1.0))
+            .collect();
+        // Rounding can undo the order by an ulp; restore it.
+        for k in 1..free.len() {
+            free[k] = free[k].max(free[k - 1]);
+        }
+        Self::new(&free)
+    }
+
     /// All control points, pinned ones included.
     pub fn control(&self) -> &[f64] {
         &self.control
@@ -366,6 +383,22 @@ mod tests {
             assert!(l >= last - 1e-12);
             last = l;
         }
+    }
+
+    #[test]
+    fn resampled_motion_is_monotone_and_close() {
+        let coarse = Motion::new(&[0.05, 0.7]);
+        let fine = coarse.resampled(16);
+        assert_eq!(fine.free().len(), 16);
+        assert!(fine.control().windows(2).all(|w| w[1] >= w[0]));
+        let worst = (0..=100)
+            .map(|k| {
+                let s = k as f64 / 100.0;
+                (fine.derivatives(s)[0] - coarse.derivatives(s)[0]).abs()
+            })
+            .fold(0.0_f64, f64::max);
+        assert!(worst < 0.02, "λ differs by {worst}");
+        assert!(worst > 0.0, "a different basis cannot match exactly here");
     }
 
     #[test]

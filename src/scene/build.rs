@@ -426,6 +426,11 @@ fn solver(doc: Option<&Spanned<SolverDoc>>, src: Source<'_>) -> Result<(usize, P
     if let Some(n) = &s.max_refinements {
         settings.max_refinements = count(src, n, "solver.max_refinements", 0, MAX_REFINEMENTS)?;
     }
+    if let Some(n) = &s.coarse_motion_points {
+        let most = MAX_CONTROL_POINTS;
+        settings.coarse_motion_points =
+            Some(count(src, n, "solver.coarse_motion_points", 1, most)?);
+    }
     Ok((samples, settings))
 }
 

@@ -232,4 +232,7 @@ pub struct SolverDoc {
     /// Most grid refinements where the dense check fails (default 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_refinements: Option<Spanned<i64>>,
+    /// Solve first with this many free motion control points, then the full Nm from there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coarse_motion_points: Option<Spanned<i64>>,
 }
