@@ -45,6 +45,15 @@ const EQUAL_TOL: f64 = 1e-9;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
+/// A required key's value, or the error `missing` makes for it.
+fn required<T: Copy>(
+    value: Option<&Spanned<T>>,
+    key: &str,
+    missing: &dyn Fn(&str) -> SceneError,
+) -> Result<T> {
+    value.map(|v| *v.get_ref()).ok_or_else(|| missing(key))
+}
+
 /// Checks `doc` and builds the planning problem and settings.
 pub(crate) fn build(doc: &SceneDoc, src: Source<'_>) -> Result<(Problem, PlanSettings)> {
     let vehicle_radius_m = match &doc.vehicle_radius_m {
@@ -354,36 +363,20 @@ fn obstacle(index: usize, doc: &Spanned<ObstacleDoc>, src: Source<'_>) -> Result
             )?
             .map_or(0.0, |(v, _, _)| v);
             Obstacle::Box {
-                min: *o.min.as_ref().ok_or_else(|| missing("min"))?.get_ref(),
-                max: *o.max.as_ref().ok_or_else(|| missing("max"))?.get_ref(),
+                min: required(o.min.as_ref(), "min", &missing)?,
+                max: required(o.max.as_ref(), "max", &missing)?,
                 yaw_rad,
             }
         }
         ShapeKind::Sphere => Obstacle::Sphere {
-            center: *o
-                .center
-                .as_ref()
-                .ok_or_else(|| missing("center"))?
-                .get_ref(),
-            radius: *o
-                .radius
-                .as_ref()
-                .ok_or_else(|| missing("radius"))?
-                .get_ref(),
+            center: required(o.center.as_ref(), "center", &missing)?,
+            radius: required(o.radius.as_ref(), "radius", &missing)?,
         },
         ShapeKind::Cylinder => Obstacle::Cylinder {
-            center_xy: *o
-                .center_xy
-                .as_ref()
-                .ok_or_else(|| missing("center_xy"))?
-                .get_ref(),
-            radius: *o
-                .radius
-                .as_ref()
-                .ok_or_else(|| missing("radius"))?
-                .get_ref(),
-            z_min: *o.z_min.as_ref().ok_or_else(|| missing("z_min"))?.get_ref(),
-            z_max: *o.z_max.as_ref().ok_or_else(|| missing("z_max"))?.get_ref(),
+            center_xy: required(o.center_xy.as_ref(), "center_xy", &missing)?,
+            radius: required(o.radius.as_ref(), "radius", &missing)?,
+            z_min: required(o.z_min.as_ref(), "z_min", &missing)?,
+            z_max: required(o.z_max.as_ref(), "z_max", &missing)?,
         },
     };
     obstacle
