@@ -418,6 +418,7 @@ impl Nlp for SegmentNlp<'_> {
         }
         let mut hessian = vec![0.0; n * n];
         let step = 1e-6;
+        let mut perturbed = segment.clone();
         for (sample, weights) in by_sample {
             let s = *self.grid.get(sample)?;
             let (slot_var, base) = self.sample_duals(&segment, s);
@@ -440,9 +441,10 @@ impl Nlp for SegmentNlp<'_> {
             // Columns by forward differences of the exact gradient (in scaled variables).
             let mut local = nalgebra::DMatrix::<f64>::zeros(dim, dim);
             for (col, &(_, v)) in active.iter().enumerate() {
-                let mut perturbed = segment.clone();
+                // Perturbed in place and restored: a clone per column cost more than the sample.
                 self.set_variable(&mut perturbed, v, x[v] + step);
                 let (vars2, duals2) = self.sample_duals(&perturbed, s);
+                self.set_variable(&mut perturbed, v, x[v]);
                 if vars2 != slot_var {
                     continue; // crossed a knot span; leave this column out
                 }

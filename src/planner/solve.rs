@@ -38,7 +38,7 @@ impl Default for PlanSettings {
         Self {
             sqp: SqpSettings::default(),
             verify_factor: 10,
-            max_refinements: 4,
+            max_refinements: 8,
             tolerances: Tolerances::default(),
             max_routes: 6,
             parallel: true,
@@ -580,12 +580,22 @@ fn solve_segment(
     }
 }
 
-/// Adds the failing instants (as normalised times) to the grid.
+/// Bisects every grid interval that holds a failing instant of the dense check. Where an
+/// optimum rides its limits, the excess between samples shrinks with the square of the spacing,
+/// so a few local bisections settle it while the grid grows only where it fails; the failing
+/// peaks themselves come in through [`densify_at_peaks`].
 fn refine(grid: &mut Vec<f64>, failures_t_s: &[f64], duration_s: f64) {
-    let stride = (failures_t_s.len() / 200).max(1);
-    for &t in failures_t_s.iter().step_by(stride) {
-        grid.push((t / duration_s).clamp(0.0, 1.0));
+    let mut midpoints = Vec::new();
+    for &t in failures_t_s {
+        let s = (t / duration_s).clamp(0.0, 1.0);
+        let k = grid.partition_point(|&g| g <= s);
+        if k > 0 && k < grid.len() {
+            midpoints.push(0.5 * (grid[k - 1] + grid[k]));
+        } else {
+            midpoints.push(s);
+        }
     }
+    grid.extend(midpoints);
     grid.sort_by(f64::total_cmp);
     grid.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
 }

@@ -205,6 +205,11 @@ pub fn solve(
     let mut hessian = DenseSym::scaled_identity(n, 1e-4);
     let mut scaled_initial_hessian = false;
     let hessian_floor = 1e-6;
+    // Share of the convexified curvature the model uses. Clipping the indefinite Lagrangian
+    // overstates curvature where its parts cancel; that shows as interior steps that gain about
+    // twice what the model promised (a linear tail). Each such step halves the share; an
+    // interior step that gains less than half of its promise restores it fourfold.
+    let mut curvature_share = 1.0_f64;
     let mut radius = settings.initial_radius;
     let mut penalty = settings.initial_penalty;
     let mut multipliers = vec![0.0; rows.values.len()];
@@ -246,9 +251,18 @@ pub fn solve(
         iteration += 1;
 
         let scaling = region_scaling(&rows, n);
-        let Some(step) =
-            solve_subproblem(nlp, &x, &rows, &hessian, radius, &scaling, penalty, lo, hi)
-        else {
+        let Some(step) = solve_subproblem(
+            nlp,
+            &x,
+            &rows,
+            &hessian,
+            radius,
+            &scaling,
+            penalty,
+            lo,
+            hi,
+            &[],
+        ) else {
             // Try a smaller region once before giving up.
             radius *= 0.1;
             if radius < 1e-10 {
@@ -271,8 +285,14 @@ pub fn solve(
             penalty = (penalty * 10.0).min(MAX_PENALTY);
             continue;
         }
-        let converged_model =
-            model_decrease <= 1e-3 * settings.optimality_tol * (1.0 + objective.abs());
+        // A feasible point whose model optimum lies inside the region and promises less than
+        // the tolerance is stationary to that tolerance; elsewhere a small promise may only mean
+        // a small region, so it must be far smaller.
+        let interior_feasible = violation <= settings.feasibility_tol && inside_region;
+        let converged_model = model_decrease
+            <= settings.optimality_tol
+                * (1.0 + objective.abs())
+                * if interior_feasible { 1.0 } else { 1e-3 };
         // With the largest penalty, a step that cannot lower the linearised violation means the
         // iterate is a stationary point of the infeasibility.
         let stuck_infeasible = penalty >= MAX_PENALTY
@@ -311,7 +331,16 @@ pub fn solve(
                 *value = trial_rows.values[i] - jd;
             }
             if let Some(soc) = solve_subproblem(
-                nlp, &x, &corrected, &hessian, radius, &scaling, penalty, lo, hi,
+                nlp,
+                &x,
+                &corrected,
+                &hessian,
+                radius,
+                &scaling,
+                penalty,
+                lo,
+                hi,
+                &step.working,
             ) {
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
                 let soc_rows = nlp.rows(&soc_trial);
@@ -351,6 +380,13 @@ pub fn solve(
             }
         }
         hessian.damped_bfgs_update(&d, &y);
+        if inside_region {
+            if ratio > 1.5 {
+                curvature_share = (curvature_share * 0.5).max(1e-3);
+            } else if ratio < 0.5 {
+                curvature_share = (curvature_share * 4.0).min(1.0);
+            }
+        }
         if ratio > 0.1 {
             x = trial;
             rows = trial_rows;
@@ -360,6 +396,7 @@ pub fn solve(
             {
                 let convex = convexify(n, exact);
                 hessian = DenseSym::from_dense(n, convex, hessian_floor);
+                hessian.scale(curvature_share);
             }
             store_multipliers(&mut multipliers, &step.row_multipliers);
             if ratio > 0.75 && step_norm > 0.9 * radius {
@@ -407,11 +444,22 @@ pub fn solve(
 /// negative eigenvalues clipped to zero, so that every subproblem stays convex. (Clipping the
 /// whole Lagrangian, not each sample's part, keeps the cancellations between samples.)
 fn convexify(n: usize, h: Vec<f64>) -> Vec<f64> {
-    let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(n, n, &h));
-    if eig.eigenvalues.iter().all(|&e| e >= 0.0) {
+    let matrix = nalgebra::DMatrix::from_row_slice(n, n, &h);
+    let mut eig = nalgebra::SymmetricEigen::new(matrix.clone());
+    let mut shift = 0.0;
+    if eig.eigenvalues.iter().any(|e| !e.is_finite()) {
+        // nalgebra's QR iteration can underflow to NaN on sparse matrices (an arrowhead with
+        // a zero diagonal does it); the shifted matrix has the same eigenvectors and none.
+        shift = h.iter().fold(0.0_f64, |m, v| m.max(v.abs())) + f64::MIN_POSITIVE;
+        eig = nalgebra::SymmetricEigen::new(
+            matrix + nalgebra::DMatrix::<f64>::identity(n, n) * shift,
+        );
+    }
+    let eigenvalues = eig.eigenvalues.map(|e| e - shift);
+    if eigenvalues.iter().all(|&e| e >= 0.0) {
         return h;
     }
-    let clipped = eig.eigenvalues.map(|e| e.max(0.0));
+    let clipped = eigenvalues.map(|e| e.max(0.0));
     let psd = &eig.eigenvectors
         * nalgebra::DMatrix::from_diagonal(&clipped)
         * eig.eigenvectors.transpose();
@@ -470,6 +518,8 @@ struct Step {
     slack: f64,
     /// Multipliers of the nonlinear rows in the subproblem: (row index, multiplier ≥ 0).
     row_multipliers: Vec<(usize, f64)>,
+    /// The rows the last QP held, sorted (a second-order correction starts from them).
+    working: Vec<usize>,
 }
 
 /// Rows farther from activity than this share of their trust-region reach start outside the
@@ -492,6 +542,7 @@ fn solve_subproblem(
     penalty: f64,
     lo: &[f64],
     hi: &[f64],
+    seed: &[usize],
 ) -> Option<Step> {
     // Rows that can become active within the trust region, and how near they are.
     let mut candidates = Vec::new();
@@ -506,7 +557,7 @@ fn solve_subproblem(
         if g + reach < -1e-9 {
             continue;
         }
-        if g + WORKING_SET_REACH * reach >= 0.0 {
+        if g + WORKING_SET_REACH * reach >= 0.0 || seed.binary_search(&i).is_ok() {
             working.push(i);
         } else {
             candidates.push(i);
@@ -535,14 +586,17 @@ fn solve_subproblem(
             }
         });
         if candidates.len() == before {
-            return Some(step);
+            working.sort_unstable();
+            return Some(Step { working, ..step });
         }
     }
     // Still growing after every round: solve once with every candidate.
     working.extend(candidates);
-    solve_qp(
+    working.sort_unstable();
+    let step = solve_qp(
         nlp, x, rows, &working, hessian, radius, scaling, penalty, lo, hi,
-    )
+    )?;
+    Some(Step { working, ..step })
 }
 
 /// One QP over the nonlinear rows `kept` (indices into `rows`).
@@ -640,6 +694,7 @@ fn solve_qp(
         d,
         slack: sol.x[n].max(0.0),
         row_multipliers,
+        working: kept.to_vec(),
     })
 }
 
@@ -667,6 +722,10 @@ impl DenseSym {
         Self { n, a }
     }
 
+    fn scale(&mut self, factor: f64) {
+        self.a.iter_mut().for_each(|v| *v *= factor);
+    }
+
     fn mul(&self, v: &[f64]) -> Vec<f64> {
         (0..self.n)
             .map(|i| {
@@ -685,6 +744,11 @@ impl DenseSym {
 
     /// Powell's damped BFGS update: keeps the matrix positive definite.
     fn damped_bfgs_update(&mut self, s: &[f64], y: &[f64]) {
+        // A trial point outside the model's domain (a NaN row) teaches nothing, and one NaN
+        // would poison every later subproblem.
+        if s.iter().chain(y).any(|v| !v.is_finite()) {
+            return;
+        }
         let bs = self.mul(s);
         let sbs: f64 = s.iter().zip(&bs).map(|(a, b)| a * b).sum();
         if sbs <= 1e-16 {
@@ -881,9 +945,19 @@ mod tests {
                 &problem, &x, &rows, &all, &hessian, radius, &scaling, 1.0, lo, hi,
             )
             .expect("full QP");
-            let generated =
-                solve_subproblem(&problem, &x, &rows, &hessian, radius, &scaling, 1.0, lo, hi)
-                    .expect("working-set QP");
+            let generated = solve_subproblem(
+                &problem,
+                &x,
+                &rows,
+                &hessian,
+                radius,
+                &scaling,
+                1.0,
+                lo,
+                hi,
+                &[],
+            )
+            .expect("working-set QP");
             for (a, b) in full.d.iter().zip(&generated.d) {
                 assert!(
                     (a - b).abs() < 1e-6,
@@ -898,6 +972,40 @@ mod tests {
                 "{:?}",
                 generated.row_multipliers
             );
+        }
+    }
+
+    /// An arrowhead Hessian (only the duration's row and column set) on which nalgebra's
+    /// eigen-solver returns NaN: the clipped matrix must still be finite and right.
+    #[test]
+    fn convexify_survives_a_sparse_arrowhead() {
+        let n = 13;
+        let mut h = vec![0.0; n * n];
+        for (i, v) in [(0, -0.02912375828169375), (11, 0.029123438912492194)] {
+            h[i * n + 12] = v;
+            h[12 * n + i] = v;
+        }
+        h[12 * n + 12] = 0.014981966220758935;
+        let out = convexify(n, h.clone());
+        assert!(out.iter().all(|v| v.is_finite()), "{out:?}");
+        // The reference: this matrix's nonzero part is the 3×3 arrowhead on rows 0, 11, 12.
+        let idx = [0, 11, 12];
+        let small = nalgebra::DMatrix::from_fn(3, 3, |r, c| h[idx[r] * n + idx[c]]);
+        let eig = nalgebra::SymmetricEigen::new(small);
+        let clipped = &eig.eigenvectors
+            * nalgebra::DMatrix::from_diagonal(&eig.eigenvalues.map(|e| e.max(0.0)))
+            * eig.eigenvectors.transpose();
+        for r in 0..n {
+            for c in 0..n {
+                let expected = match (
+                    idx.iter().position(|&i| i == r),
+                    idx.iter().position(|&i| i == c),
+                ) {
+                    (Some(a), Some(b)) => clipped[(a, b)],
+                    _ => 0.0,
+                };
+                assert!((out[r * n + c] - expected).abs() < 1e-12, "({r}, {c})");
+            }
         }
     }
 
