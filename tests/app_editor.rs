@@ -2,7 +2,7 @@
 
 use eframe::egui::accesskit::Role;
 use eframe::egui::{self, Key, Pos2, ViewportCommand, ViewportEvent, ViewportId};
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::{Harness, SnapshotOptions};
 use glam::Vec3;
 use quadplan::app::{EditorApp, EditorOptions, PendingAction, Pick, PlotKind};
@@ -458,6 +458,41 @@ fn every_plot_kind_shows_and_playback_runs_at_the_chosen_speed() {
     harness.step();
     harness.step();
     assert_eq!(harness.state().ghost_count(), 8);
+}
+
+#[test]
+fn hovering_the_signals_plot_reads_out_time_and_value() {
+    let mut harness = harness("scenes/example2.toml");
+    run_until_solved(&mut harness);
+    harness.get_by_label(PlotKind::RotorSpeeds.label()).click();
+    harness.step();
+    harness.step();
+    let rect = harness
+        .state()
+        .plots()
+        .signals_rect()
+        .expect("the plot was drawn");
+    harness.hover_at(rect.center());
+    harness.step();
+    harness.step();
+    let readout = harness
+        .get_by_label_contains("t = ")
+        .accesskit_node()
+        .value()
+        .unwrap_or_default();
+    // "t = 3.412 s\n172.035 rad/s": a time inside the trajectory and a rotor speed.
+    let mut parts = readout.split_whitespace();
+    assert_eq!(parts.next(), Some("t"), "{readout}");
+    parts.next();
+    let t: f64 = parts.next().and_then(|v| v.parse().ok()).expect(&readout);
+    let duration = duration_s(&harness);
+    assert!(t > 0.0 && t < duration, "t = {t} outside [0, {duration}]");
+    assert!(readout.ends_with("rad/s"), "{readout}");
+    // Moving away from the plot takes the readout away.
+    harness.hover_at(Pos2::new(5.0, 5.0));
+    harness.step();
+    harness.step();
+    assert!(harness.query_by_label_contains("t = ").is_none());
 }
 
 #[test]

@@ -184,6 +184,7 @@ pub struct Plots {
     /// The signal group shown.
     pub kind: PlotKind,
     curves: Option<Curves>,
+    signals_rect: Option<egui::Rect>,
 }
 
 impl Plots {
@@ -192,6 +193,11 @@ impl Plots {
         self.curves
             .as_ref()
             .is_some_and(|c| c.version == version && c.kind == self.kind)
+    }
+
+    /// Where the signals plot was drawn last, in points (for tests that hover it).
+    pub fn signals_rect(&self) -> Option<egui::Rect> {
+        self.signals_rect
     }
 
     /// Shows the kind selector, the signals against time (with limits and a cursor at
@@ -220,7 +226,7 @@ impl Plots {
         let height = ui.available_height().max(60.0);
         let width = ui.available_width();
         ui.horizontal(|ui| {
-            ui.allocate_ui(egui::vec2(width * 0.65, height), |ui| {
+            let signals = ui.allocate_ui(egui::vec2(width * 0.65, height), |ui| {
                 Plot::new("quadplan signals")
                     .legend(Legend::default())
                     .height(height)
@@ -237,8 +243,11 @@ impl Plots {
                             );
                         }
                         plot_ui.vline(VLine::new("now", playback_t_s).color(egui::Color32::GRAY));
-                    });
+                    })
+                    .response
+                    .rect
             });
+            self.signals_rect = Some(signals.inner);
             ui.allocate_ui(egui::vec2(ui.available_width(), height), |ui| {
                 Plot::new("quadplan convergence")
                     .height(height)
@@ -263,10 +272,41 @@ fn hover_text(pos: &HoverPosition<'_>, x_name: &str, x_unit: &str, y_unit: &str)
         } => (*plot_name, position),
         HoverPosition::Elsewhere { position } => ("", position),
     };
-    let coordinates = format!("{x_name} = {:.3} {x_unit}\n{:.3} {y_unit}", p.x, p.y);
+    let x_unit = if x_unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {x_unit}")
+    };
+    let coordinates = format!("{x_name} = {:.3}{x_unit}\n{:.3} {y_unit}", p.x, p.y);
     Some(if name.is_empty() {
         coordinates
     } else {
         format!("{name}\n{coordinates}")
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui_plot::PlotPoint;
+
+    #[test]
+    fn the_hover_text_names_the_curve_and_gives_units() {
+        let near = HoverPosition::NearDataPoint {
+            plot_name: "w2",
+            position: PlotPoint::new(1.25, 171.5),
+            index: 3,
+        };
+        assert_eq!(
+            hover_text(&near, "t", "s", "rad/s").as_deref(),
+            Some("w2\nt = 1.250 s\n171.500 rad/s")
+        );
+        let elsewhere = HoverPosition::Elsewhere {
+            position: PlotPoint::new(4.0, -0.5),
+        };
+        assert_eq!(
+            hover_text(&elsewhere, "iterate", "", "s").as_deref(),
+            Some("iterate = 4.000\n-0.500 s")
+        );
+    }
 }
