@@ -98,6 +98,42 @@ fn a_solve_can_be_cancelled_from_another_thread() {
 }
 
 #[test]
+fn cancelling_stops_every_route_of_a_parallel_solve() {
+    // Example 3's free path: several routes around the boxes, solved on their own threads.
+    let scene = quadplan::scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/example3-free.toml"
+    ))
+    .expect("scene");
+    let mut settings = scene.plan_settings().clone();
+    settings.parallel = true;
+    let cancel = AtomicBool::new(false);
+    let calls = AtomicUsize::new(0);
+    let observer = |_: &quadplan::planner::Progress| {
+        if calls.fetch_add(1, Ordering::SeqCst) == 5 {
+            cancel.store(true, Ordering::SeqCst);
+        }
+    };
+    let result = plan(
+        scene.problem(),
+        &settings,
+        None,
+        Control {
+            cancel: Some(&cancel),
+            observer: Some(&observer),
+        },
+    );
+    assert!(result.routes_tried >= 2);
+    assert_eq!(result.status, PlanStatus::Cancelled);
+    // Every route stopped within a few iterates of the cancel (uncancelled: hundreds).
+    assert!(
+        result.iterations < 60,
+        "stopped early: {}",
+        result.iterations
+    );
+}
+
+#[test]
 fn a_warm_start_converges_from_the_previous_solution() {
     let problem = straight_problem(6, true);
     let settings = PlanSettings::default();

@@ -9,6 +9,7 @@ use super::trajectory::{Motion, Path, Segment, Trajectory};
 use super::verify::{verify, Tolerances, Verification};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// Settings of a planning run.
@@ -185,19 +186,44 @@ pub fn plan(
     let candidates = starting_points(problem, settings, warm);
     let routes_tried = candidates.len();
     let warm_start = warm.is_some_and(|w| structure_matches(problem, w));
-    let solve_route = |route: usize, starts: &Vec<Segment>| -> Plan {
+    let solve_route_with = |route: usize, starts: &Vec<Segment>, control: Control| -> Plan {
         solve_route(
             problem, settings, route, starts, warm_start, control, started,
         )
     };
+    let solve_route =
+        |route: usize, starts: &Vec<Segment>| -> Plan { solve_route_with(route, starts, control) };
     let mut plans: Vec<Plan> = if settings.parallel && candidates.len() > 1 {
+        let race = RouteRace::new(candidates.len(), settings.sqp.feasibility_tol);
+        let race = &race;
         std::thread::scope(|scope| {
+            // The caller's cancel reaches every route through the route's own flag.
+            let watcher = scope.spawn(move || race.forward_cancel(control.cancel));
             let handles: Vec<_> = candidates
                 .iter()
                 .enumerate()
-                .map(|(route, starts)| scope.spawn(move || solve_route(route, starts)))
+                .map(|(route, starts)| {
+                    scope.spawn(move || {
+                        let observe = |p: &Progress| {
+                            if let Some(observer) = control.observer {
+                                observer(p);
+                            }
+                            race.observe(route, p);
+                        };
+                        let route_control = Control {
+                            cancel: Some(&race.stop[route]),
+                            observer: Some(&observe),
+                        };
+                        let plan = solve_route_with(route, starts, route_control);
+                        race.finish(route, &plan);
+                        plan
+                    })
+                })
                 .collect();
-            handles.into_iter().filter_map(|h| h.join().ok()).collect()
+            let plans: Vec<Plan> = handles.into_iter().filter_map(|h| h.join().ok()).collect();
+            race.done.store(true, Ordering::Relaxed);
+            let _ = watcher.join();
+            plans
         })
     } else {
         candidates
@@ -226,6 +252,88 @@ pub fn plan(
     best.routes_tried = routes_tried;
     best.solve_time = started.elapsed();
     best
+}
+
+/// Routes solved side by side. Once a route has finished verified, another route is stopped
+/// when it has taken twice that route's iterations and still has no feasible iterate shorter
+/// than the winner's T: it could at best tie after that. On example 3 the straight line
+/// through box A otherwise ran to the iteration limit, five times the winner's iterations.
+struct RouteRace {
+    /// Per route: asked to stop (by the caller's cancel or by the rule above).
+    stop: Vec<AtomicBool>,
+    /// Per route: iterates seen and the shortest feasible T among them.
+    progress: Mutex<Vec<(usize, f64)>>,
+    /// Fewest iterations and T of a verified route.
+    winner: Mutex<Option<(usize, f64)>>,
+    feasibility_tol: f64,
+    /// Every route has finished.
+    done: AtomicBool,
+}
+
+/// How many times the winner's iterations a losing route may run.
+const RACE_PATIENCE: usize = 2;
+
+/// The race's rule: `seen` iterates whose shortest feasible T is `best_s`, against the
+/// winner's iterations and T.
+fn hopelessly_behind(seen: usize, best_s: f64, winner: Option<(usize, f64)>) -> bool {
+    winner.is_some_and(|(iterations, duration_s)| {
+        seen > RACE_PATIENCE * iterations && best_s >= duration_s
+    })
+}
+
+impl RouteRace {
+    fn new(routes: usize, feasibility_tol: f64) -> Self {
+        Self {
+            stop: (0..routes).map(|_| AtomicBool::new(false)).collect(),
+            progress: Mutex::new(vec![(0, f64::INFINITY); routes]),
+            winner: Mutex::new(None),
+            feasibility_tol,
+            done: AtomicBool::new(false),
+        }
+    }
+
+    /// Counts an iterate of `route` and stops the route if it is hopelessly behind.
+    fn observe(&self, route: usize, p: &Progress) {
+        let Ok(mut progress) = self.progress.lock() else {
+            return;
+        };
+        let (seen, best_s) = &mut progress[route];
+        *seen += 1;
+        if p.violation <= self.feasibility_tol {
+            *best_s = best_s.min(p.state.duration_s);
+        }
+        let winner = self.winner.lock().ok().and_then(|w| *w);
+        if hopelessly_behind(*seen, *best_s, winner) {
+            self.stop[route].store(true, Ordering::Relaxed);
+        }
+    }
+
+    fn finish(&self, route: usize, plan: &Plan) {
+        if !plan.status.is_success() {
+            return;
+        }
+        let seen = self.progress.lock().map_or(0, |p| p[route].0);
+        if let Ok(mut winner) = self.winner.lock() {
+            let t = plan.trajectory.duration_s();
+            if winner.is_none_or(|(_, best)| t < best) {
+                *winner = Some((seen, t));
+            }
+        }
+    }
+
+    /// Copies the caller's cancel to every route until all have finished.
+    fn forward_cancel(&self, cancel: Option<&AtomicBool>) {
+        let Some(cancel) = cancel else { return };
+        while !self.done.load(Ordering::Relaxed) {
+            if cancel.load(Ordering::Relaxed) {
+                self.stop
+                    .iter()
+                    .for_each(|s| s.store(true, Ordering::Relaxed));
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
 }
 
 /// Plans with `coarse` free motion control points, then the full problem warm from that
@@ -659,4 +767,30 @@ fn binding_limits(nlp: &SegmentNlp, x: &[f64], status: PlanStatus) -> Vec<LimitK
     kinds.sort();
     kinds.dedup();
     kinds
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_route_is_stopped_only_when_long_behind_the_winner() {
+        // No winner yet: never.
+        assert!(!hopelessly_behind(1000, f64::INFINITY, None));
+        // Within twice the winner's iterations: not yet.
+        assert!(!hopelessly_behind(100, f64::INFINITY, Some((50, 6.3))));
+        // Past it with no feasible iterate, or only longer ones: stopped.
+        assert!(hopelessly_behind(101, f64::INFINITY, Some((50, 6.3))));
+        assert!(hopelessly_behind(101, 6.7, Some((50, 6.3))));
+        // Already shorter than the winner: it may still win.
+        assert!(!hopelessly_behind(500, 6.2, Some((50, 6.3))));
+    }
+
+    #[test]
+    fn refinement_bisects_the_intervals_that_fail() {
+        let mut grid = uniform_grid(5); // 0, 0.25, 0.5, 0.75, 1
+                                        // Failures at 0.3 and 0.4 (T = 10 s) fall in one interval; 0.9 in another.
+        refine(&mut grid, &[3.0, 4.0, 9.0], 10.0);
+        assert_eq!(grid, vec![0.0, 0.25, 0.375, 0.5, 0.75, 0.875, 1.0]);
+    }
 }
