@@ -251,18 +251,17 @@ pub fn solve(
         iteration += 1;
 
         let scaling = region_scaling(&rows, n);
-        let Some(step) = solve_subproblem(
+        let region = Region {
             nlp,
-            &x,
-            &rows,
-            &hessian,
+            x: &x,
+            hessian: &hessian,
             radius,
-            &scaling,
+            scaling: &scaling,
             penalty,
             lo,
             hi,
-            &[],
-        ) else {
+        };
+        let Some(step) = solve_subproblem(&region, &rows, &[]) else {
             // Try a smaller region once before giving up.
             radius *= 0.1;
             if radius < 1e-10 {
@@ -330,18 +329,7 @@ pub fn solve(
                 let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * d[j]).sum();
                 *value = trial_rows.values[i] - jd;
             }
-            if let Some(soc) = solve_subproblem(
-                nlp,
-                &x,
-                &corrected,
-                &hessian,
-                radius,
-                &scaling,
-                penalty,
-                lo,
-                hi,
-                &step.working,
-            ) {
+            if let Some(soc) = solve_subproblem(&region, &corrected, &step.working) {
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
                 let soc_rows = nlp.rows(&soc_trial);
                 let soc_ratio = (merit(objective, violation)
@@ -528,22 +516,29 @@ const WORKING_SET_REACH: f64 = 0.02;
 /// Most re-solves of one subproblem while its working set grows.
 const WORKING_SET_ROUNDS: usize = 8;
 
-/// Solves the trust-region QP subproblem by constraint generation: a QP over the rows likely to
-/// be active, re-solved with any row the step violates, until none is. Interior-point cost grows
-/// with the rows, and at most a few dozen of the hundreds of sampled rows are ever near activity.
-#[allow(clippy::too_many_arguments)]
-fn solve_subproblem(
-    nlp: &dyn Nlp,
-    x: &[f64],
-    rows: &Rows,
-    hessian: &DenseSym,
+/// What a trust-region subproblem at one iterate is made of, besides its rows.
+struct Region<'a> {
+    nlp: &'a dyn Nlp,
+    /// The iterate.
+    x: &'a [f64],
+    hessian: &'a DenseSym,
     radius: f64,
-    scaling: &[f64],
+    /// Per-variable share of the radius (see [`region_scaling`]).
+    scaling: &'a [f64],
+    /// The elastic slack's weight μ.
     penalty: f64,
-    lo: &[f64],
-    hi: &[f64],
-    seed: &[usize],
-) -> Option<Step> {
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+/// Solves the trust-region QP subproblem by constraint generation: a QP over the rows likely to
+/// be active (and the `seed` rows), re-solved with any row the step violates, until none is.
+/// Interior-point cost grows with the rows, and at most a few dozen of the hundreds of sampled
+/// rows are ever near activity.
+fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step> {
+    let Region {
+        x, radius, scaling, ..
+    } = *region;
     // Rows that can become active within the trust region, and how near they are.
     let mut candidates = Vec::new();
     let mut working = Vec::new();
@@ -565,9 +560,7 @@ fn solve_subproblem(
     }
     let n = x.len();
     for _ in 0..WORKING_SET_ROUNDS {
-        let step = solve_qp(
-            nlp, x, rows, &working, hessian, radius, scaling, penalty, lo, hi,
-        )?;
+        let step = solve_qp(region, rows, &working)?;
         let tolerance = 1e-9 * (1.0 + step.slack);
         let before = candidates.len();
         candidates.retain(|&i| {
@@ -593,26 +586,22 @@ fn solve_subproblem(
     // Still growing after every round: solve once with every candidate.
     working.extend(candidates);
     working.sort_unstable();
-    let step = solve_qp(
-        nlp, x, rows, &working, hessian, radius, scaling, penalty, lo, hi,
-    )?;
+    let step = solve_qp(region, rows, &working)?;
     Some(Step { working, ..step })
 }
 
 /// One QP over the nonlinear rows `kept` (indices into `rows`).
-#[allow(clippy::too_many_arguments)]
-fn solve_qp(
-    nlp: &dyn Nlp,
-    x: &[f64],
-    rows: &Rows,
-    kept: &[usize],
-    hessian: &DenseSym,
-    radius: f64,
-    scaling: &[f64],
-    penalty: f64,
-    lo: &[f64],
-    hi: &[f64],
-) -> Option<Step> {
+fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
+    let Region {
+        nlp,
+        x,
+        hessian,
+        radius,
+        scaling,
+        penalty,
+        lo,
+        hi,
+    } = *region;
     let n = x.len();
     let slack = n; // index of the elastic slack variable
     let mut tri_i = Vec::new();
@@ -940,24 +929,19 @@ mod tests {
         let scaling = [1.0, 1.0];
         let (lo, hi) = problem.bounds();
         for radius in [0.05, 0.5, 3.0] {
-            let all: Vec<usize> = (0..rows.values.len()).collect();
-            let full = solve_qp(
-                &problem, &x, &rows, &all, &hessian, radius, &scaling, 1.0, lo, hi,
-            )
-            .expect("full QP");
-            let generated = solve_subproblem(
-                &problem,
-                &x,
-                &rows,
-                &hessian,
+            let region = Region {
+                nlp: &problem,
+                x: &x,
+                hessian: &hessian,
                 radius,
-                &scaling,
-                1.0,
+                scaling: &scaling,
+                penalty: 1.0,
                 lo,
                 hi,
-                &[],
-            )
-            .expect("working-set QP");
+            };
+            let all: Vec<usize> = (0..rows.values.len()).collect();
+            let full = solve_qp(&region, &rows, &all).expect("full QP");
+            let generated = solve_subproblem(&region, &rows, &[]).expect("working-set QP");
             for (a, b) in full.d.iter().zip(&generated.d) {
                 assert!(
                     (a - b).abs() < 1e-6,
