@@ -394,6 +394,12 @@ pub fn solve(
             // objective (the tail of a trust-region SQP on many sampled constraints is slow).
             if trial_violation <= settings.feasibility_tol {
                 history.push(trial_objective);
+                // Back at a feasible point, a penalty raised during restoration only makes
+                // every step's small linearisation error cost more than its gain, and the
+                // region stalls (a warm re-solve of example1-fine took 178 iterations at
+                // μ = 10). Twice the multipliers' sum keeps the penalty exact.
+                let multiplier_sum: f64 = step.row_multipliers.iter().map(|(_, m)| m).sum();
+                penalty = penalty.min(settings.initial_penalty.max(2.0 * multiplier_sum));
             } else {
                 history.clear();
             }
