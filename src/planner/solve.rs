@@ -265,6 +265,7 @@ struct RouteRace {
     progress: Mutex<Vec<(usize, f64)>>,
     /// Fewest iterations and T of a verified route.
     winner: Mutex<Option<(usize, f64)>>,
+    /// Largest grid violation of an iterate that counts as feasible.
     feasibility_tol: f64,
     /// Every route has finished.
     done: AtomicBool,
@@ -788,8 +789,9 @@ mod tests {
 
     #[test]
     fn refinement_bisects_the_intervals_that_fail() {
-        let mut grid = uniform_grid(5); // 0, 0.25, 0.5, 0.75, 1
-                                        // Failures at 0.3 and 0.4 (T = 10 s) fall in one interval; 0.9 in another.
+        // Samples at 0, 0.25, 0.5, 0.75 and 1; failures at 0.3 and 0.4 (T = 10 s) fall in one
+        // interval, 0.9 in another.
+        let mut grid = uniform_grid(5);
         refine(&mut grid, &[3.0, 4.0, 9.0], 10.0);
         assert_eq!(grid, vec![0.0, 0.25, 0.375, 0.5, 0.75, 0.875, 1.0]);
     }

@@ -438,15 +438,15 @@ pub fn solve(
 /// negative eigenvalues clipped to zero, so that every subproblem stays convex. (Clipping the
 /// whole Lagrangian, not each sample's part, keeps the cancellations between samples.)
 fn convexify(n: usize, h: Vec<f64>) -> Vec<f64> {
-    let matrix = nalgebra::DMatrix::from_row_slice(n, n, &h);
-    let mut eig = nalgebra::SymmetricEigen::new(matrix.clone());
+    let matrix = || nalgebra::DMatrix::from_row_slice(n, n, &h);
+    let mut eig = nalgebra::SymmetricEigen::new(matrix());
     let mut shift = 0.0;
     if eig.eigenvalues.iter().any(|e| !e.is_finite()) {
         // nalgebra's QR iteration can underflow to NaN on sparse matrices (an arrowhead with
         // a zero diagonal does it); the shifted matrix has the same eigenvectors and none.
         shift = h.iter().fold(0.0_f64, |m, v| m.max(v.abs())) + f64::MIN_POSITIVE;
         eig = nalgebra::SymmetricEigen::new(
-            matrix + nalgebra::DMatrix::<f64>::identity(n, n) * shift,
+            matrix() + nalgebra::DMatrix::<f64>::identity(n, n) * shift,
         );
     }
     let eigenvalues = eig.eigenvalues.map(|e| e - shift);
