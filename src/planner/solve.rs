@@ -6,7 +6,7 @@ use super::problem::{sample_limit_values, uniform_grid, Problem, SegmentNlp, Seg
 use super::routes;
 use super::sqp::{self, Nlp, SqpSettings, SqpStatus};
 use super::trajectory::{Motion, Path, Segment, Trajectory};
-use super::verify::{verify, Tolerances, Verification};
+use super::verify::{verify, Failure, Tolerances, Verification};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -660,10 +660,13 @@ fn solve_segment(
             dense_count(&grid),
             &settings.tolerances,
         );
+        // A failure that more samples cannot mend (a pinned control point outside the
+        // workspace, say) would otherwise grow the grid every round until the last.
         let done = status != PlanStatus::Converged
             || verification.holds
-            || round == settings.max_refinements;
-        let failures = verification.failures_t_s.clone();
+            || round == settings.max_refinements
+            || grid.len() >= MAX_GRID_GROWTH * problem.samples.max(2);
+        let failures = verification.failures.clone();
         outcome = Some(SegmentOutcome {
             segment: current.clone(),
             status,
@@ -689,22 +692,45 @@ fn solve_segment(
     }
 }
 
-/// Bisects every grid interval that holds a failing instant of the dense check. Where an
-/// optimum rides its limits, the excess between samples shrinks with the square of the spacing,
-/// so a few local bisections settle it while the grid grows only where it fails; the failing
-/// peaks themselves come in through [`densify_at_peaks`].
-fn refine(grid: &mut Vec<f64>, failures_t_s: &[f64], duration_s: f64) {
-    let mut midpoints = Vec::new();
-    for &t in failures_t_s {
-        let s = (t / duration_s).clamp(0.0, 1.0);
+/// Refinement stops once the grid holds this many times the scene's samples.
+const MAX_GRID_GROWTH: usize = 8;
+
+/// Most pieces one grid interval is split into by a refinement round.
+const MAX_SPLIT: usize = 4;
+
+/// Splits every grid interval that holds a failing instant of the dense check. Where an
+/// optimum rides its limits at the samples, the excess between them grows with the square of
+/// the spacing, so an interval whose worst excess is r times its tolerance is cut into about
+/// √r pieces (at least 2, at most [`MAX_SPLIT`]): one round instead of one bisection round per
+/// factor of 4. The grid grows only where it fails; the failing peaks themselves come in
+/// through [`densify_at_peaks`].
+fn refine(grid: &mut Vec<f64>, failures: &[Failure], duration_s: f64) {
+    // The worst failure ratio of each failing interval (by its upper grid index).
+    let mut intervals: Vec<(usize, f64)> = Vec::new();
+    let mut outside = Vec::new();
+    for f in failures {
+        let s = (f.t_s / duration_s).clamp(0.0, 1.0);
         let k = grid.partition_point(|&g| g <= s);
-        if k > 0 && k < grid.len() {
-            midpoints.push(0.5 * (grid[k - 1] + grid[k]));
-        } else {
-            midpoints.push(s);
+        if k == 0 || k >= grid.len() {
+            outside.push(s);
+            continue;
+        }
+        match intervals.iter_mut().find(|(i, _)| *i == k) {
+            Some((_, ratio)) => *ratio = ratio.max(f.tolerance_ratio),
+            None => intervals.push((k, f.tolerance_ratio)),
         }
     }
-    grid.extend(midpoints);
+    let mut added = outside;
+    for (k, ratio) in intervals {
+        let pieces = if ratio.is_finite() {
+            (ratio.max(1.0).sqrt().ceil() as usize).clamp(2, MAX_SPLIT)
+        } else {
+            MAX_SPLIT
+        };
+        let (a, b) = (grid[k - 1], grid[k]);
+        added.extend((1..pieces).map(|i| a + (b - a) * i as f64 / pieces as f64));
+    }
+    grid.extend(added);
     grid.sort_by(f64::total_cmp);
     grid.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
 }
@@ -788,11 +814,26 @@ mod tests {
     }
 
     #[test]
-    fn refinement_bisects_the_intervals_that_fail() {
-        // Samples at 0, 0.25, 0.5, 0.75 and 1; failures at 0.3 and 0.4 (T = 10 s) fall in one
-        // interval, 0.9 in another.
+    fn refinement_splits_the_intervals_that_fail_by_their_excess() {
+        // Samples at 0, 0.25, 0.5, 0.75 and 1 (T = 10 s). Failures at 0.3 and 0.4 s fall in
+        // one interval (worst 1.5 times the tolerance: bisected), 0.9 s in another (10 times:
+        // cut in 4, since the excess falls with the square of the spacing).
+        let failure = |t_s, tolerance_ratio| Failure {
+            t_s,
+            tolerance_ratio,
+        };
         let mut grid = uniform_grid(5);
-        refine(&mut grid, &[3.0, 4.0, 9.0], 10.0);
-        assert_eq!(grid, vec![0.0, 0.25, 0.375, 0.5, 0.75, 0.875, 1.0]);
+        let failures = [failure(3.0, 1.2), failure(4.0, 1.5), failure(9.0, 10.0)];
+        refine(&mut grid, &failures, 10.0);
+        let expected = [0.0, 0.25, 0.375, 0.5, 0.75, 0.8125, 0.875, 0.9375, 1.0];
+        assert_eq!(grid.len(), expected.len());
+        assert!(grid
+            .iter()
+            .zip(expected)
+            .all(|(a, b)| (a - b).abs() < 1e-12));
+        // A NaN excess (reported as infinite) gets the finest split.
+        let mut grid = uniform_grid(2);
+        refine(&mut grid, &[failure(5.0, f64::INFINITY)], 10.0);
+        assert_eq!(grid.len(), MAX_SPLIT + 1);
     }
 }

@@ -123,7 +123,7 @@ impl Default for SqpSettings {
             max_iterations: 300,
             time_limit: Duration::from_secs(30),
             feasibility_tol: 1e-6,
-            optimality_tol: 1e-6,
+            optimality_tol: 1e-5,
             initial_radius: 0.5,
             max_radius: 5.0,
             initial_penalty: 1.0,

@@ -56,9 +56,18 @@ pub struct Verification {
     pub holds: bool,
     /// The worst excess of each limit kind (negative when the limit holds with margin).
     pub worst: Vec<Excess>,
-    /// Times (s) where some limit failed, for grid refinement.
+    /// The instants where some limit failed, for grid refinement.
     #[serde(skip)]
-    pub failures_t_s: Vec<f64>,
+    pub failures: Vec<Failure>,
+}
+
+/// An instant of the dense check where some limit failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Failure {
+    /// Time (s).
+    pub t_s: f64,
+    /// The largest excess at that instant over its tolerance (> 1).
+    pub tolerance_ratio: f64,
 }
 
 impl Verification {
@@ -76,14 +85,17 @@ impl Verification {
             samples: 0,
             holds: true,
             worst: Vec::new(),
-            failures_t_s: Vec::new(),
+            failures: Vec::new(),
         };
         for (offset, part) in parts {
             merged.samples += part.samples;
             merged.holds &= part.holds;
             merged
-                .failures_t_s
-                .extend(part.failures_t_s.iter().map(|t| t + offset));
+                .failures
+                .extend(part.failures.iter().map(|f| Failure {
+                    t_s: f.t_s + offset,
+                    ..*f
+                }));
             for e in &part.worst {
                 let shifted = Excess {
                     t_s: e.t_s + offset,
@@ -114,8 +126,8 @@ struct Tracker {
 }
 
 impl Tracker {
-    /// Records one value; returns whether it exceeds the tolerance (NaN counts as a failure).
-    fn record(&mut self, limit: LimitKind, t_s: f64, excess: f64, size: f64, tol: f64) -> bool {
+    /// Records one value; returns its excess over the tolerance (NaN counts as infinite).
+    fn record(&mut self, limit: LimitKind, t_s: f64, excess: f64, size: f64, tol: f64) -> f64 {
         let excess = if excess.is_nan() {
             f64::INFINITY
         } else {
@@ -133,7 +145,7 @@ impl Tracker {
             Some(_) => {}
             None => self.worst.push(e),
         }
-        e.tolerance_ratio > 1.0
+        e.tolerance_ratio
     }
 }
 
@@ -152,8 +164,12 @@ pub fn verify(
     for k in 0..n {
         let t = total * k as f64 / (n - 1) as f64;
         let sample = trajectory.sample(t);
-        if check_sample(problem, &colliders, &sample, tol, &mut tracker) {
-            failures.push(t);
+        let tolerance_ratio = check_sample(problem, &colliders, &sample, tol, &mut tracker);
+        if tolerance_ratio > 1.0 {
+            failures.push(Failure {
+                t_s: t,
+                tolerance_ratio,
+            });
         }
     }
     let holds = failures.is_empty() && total.is_finite();
@@ -162,20 +178,21 @@ pub fn verify(
         samples: n,
         holds,
         worst: tracker.worst,
-        failures_t_s: failures,
+        failures,
     }
 }
 
-/// Records every limit at one sample; returns whether any failed beyond tolerance.
+/// Records every limit at one sample; returns the largest excess over its tolerance (a
+/// failure where above 1).
 fn check_sample(
     problem: &Problem,
     colliders: &[Collider],
     s: &Sample,
     tol: &Tolerances,
     tracker: &mut Tracker,
-) -> bool {
+) -> f64 {
     let v = &problem.vehicle;
-    let mut failed = false;
+    let mut worst_ratio = f64::NEG_INFINITY;
     for (i, &w) in s.rotor_speed_radps().iter().enumerate() {
         let rotor = i as u8 + 1;
         let (max, min, tau_max) = (
@@ -184,12 +201,15 @@ fn check_sample(
             v.torque_max_nm,
         );
         let kind = LimitKind::RotorSpeedMax { rotor };
-        failed |= tracker.record(kind, s.t_s, w - max, max, tol.rotor_rel * max);
+        worst_ratio =
+            worst_ratio.max(tracker.record(kind, s.t_s, w - max, max, tol.rotor_rel * max));
         let kind = LimitKind::RotorSpeedMin { rotor };
-        failed |= tracker.record(kind, s.t_s, min - w, min, tol.rotor_rel * min);
+        worst_ratio =
+            worst_ratio.max(tracker.record(kind, s.t_s, min - w, min, tol.rotor_rel * min));
         let kind = LimitKind::RotorTorque { rotor };
         let excess = s.torque_nm[i].abs() - tau_max;
-        failed |= tracker.record(kind, s.t_s, excess, tau_max, tol.rotor_rel * tau_max);
+        worst_ratio =
+            worst_ratio.max(tracker.record(kind, s.t_s, excess, tau_max, tol.rotor_rel * tau_max));
     }
     let [alpha, beta, gamma] = s.attitude_rad;
     for (kind, value, limit) in [
@@ -197,18 +217,25 @@ fn check_sample(
         (LimitKind::Pitch, beta, v.pitch_max_rad),
         (LimitKind::Roll, gamma, v.roll_max_rad),
     ] {
-        failed |= tracker.record(kind, s.t_s, value.abs() - limit, limit, tol.angle_rad);
+        worst_ratio =
+            worst_ratio.max(tracker.record(kind, s.t_s, value.abs() - limit, limit, tol.angle_rad));
     }
     let ws = problem.workspace;
     let p = s.position_m;
     let ws_excess = (0..3)
         .map(|c| (ws.min[c] - p[c]).max(p[c] - ws.max[c]))
         .fold(f64::NEG_INFINITY, f64::max);
-    failed |= tracker.record(LimitKind::Workspace, s.t_s, ws_excess, 1.0, tol.distance_m);
+    worst_ratio = worst_ratio.max(tracker.record(
+        LimitKind::Workspace,
+        s.t_s,
+        ws_excess,
+        1.0,
+        tol.distance_m,
+    ));
     for (o, collider) in colliders.iter().enumerate() {
         let excess = problem.vehicle_radius_m - collider.clearance(p).distance_m;
         let kind = LimitKind::Clearance { obstacle: o };
-        failed |= tracker.record(kind, s.t_s, excess, 1.0, tol.distance_m);
+        worst_ratio = worst_ratio.max(tracker.record(kind, s.t_s, excess, 1.0, tol.distance_m));
     }
-    failed
+    worst_ratio
 }
