@@ -85,7 +85,7 @@ fn example2_fine_within_three_percent_of_the_true_minimum() {
 
 #[test]
 fn example3_shortest_path_resting_at_corners() {
-    // Reaches 12.961 s over four legs (reference 12.96 s, paper 19.41 s).
+    // Reaches 12.960 s over four legs (reference 12.96 s, paper 19.41 s).
     let plan = solve("example3-shortest");
     assert_verified(&plan, 12.965);
     assert_eq!(plan.trajectory.segments.len(), 4);
