@@ -170,3 +170,27 @@ fn an_impossible_clearance_is_reported_infeasible_with_its_limit() {
         result.binding
     );
 }
+
+#[test]
+fn a_pinned_point_outside_the_workspace_is_reported_infeasible_at_once() {
+    // As after dragging control point 2 of a free path below the floor (z < 0) and letting go.
+    let mut problem = straight_problem(2, false);
+    let spec = &mut problem.segments[0];
+    let mut control = spec.path.control().to_vec();
+    control[2][2] = -0.2;
+    spec.path = Path::new(control).unwrap();
+    spec.pinned[2] = true;
+    let result = plan(&problem, &PlanSettings::default(), None, Control::default());
+    assert_eq!(result.status, PlanStatus::Infeasible);
+    assert_eq!(result.iterations, 0);
+    assert_eq!(
+        result.binding,
+        vec![quadplan::planner::limits::LimitKind::Workspace]
+    );
+    // Inside the workspace the same pin solves.
+    let mut control = problem.segments[0].path.control().to_vec();
+    control[2][2] = 0.2;
+    problem.segments[0].path = Path::new(control).unwrap();
+    let result = plan(&problem, &PlanSettings::default(), None, Control::default());
+    assert_eq!(result.status, PlanStatus::Converged, "{:?}", result.binding);
+}

@@ -604,6 +604,23 @@ fn solve_segment(
         segments: vec![segment.clone()],
     };
     let dense_count = |grid: &[f64]| grid.len() * settings.verify_factor.max(10);
+    if let Some(limit) = fixed_point_out_of_bounds(problem, spec, &current) {
+        // The formulation keeps every free path's control point inside the workspace and
+        // the yaw range (that bounds the whole path); a fixed one outside cannot be moved in.
+        let verification = verify(
+            problem,
+            &single(&current),
+            dense_count(&grid),
+            &settings.tolerances,
+        );
+        return SegmentOutcome {
+            segment: current,
+            status: PlanStatus::Infeasible,
+            iterations,
+            verification,
+            binding: vec![limit],
+        };
+    }
     // Continuation: with the path frozen, the motion profile and T converge in a few cheap
     // iterations; the joint problem then starts from a tight, feasible point. A warm start is
     // such a point already, and its limit peaks show where the grid needs samples.
@@ -690,6 +707,37 @@ fn solve_segment(
         }
         None => unreachable!("the refinement loop runs at least once"),
     }
+}
+
+/// The limit that a fixed control point (start, goal or pinned) of a free path breaks, if any:
+/// the optimizer bounds every control point by the workspace and the yaw range, and it cannot
+/// move these.
+fn fixed_point_out_of_bounds(
+    problem: &Problem,
+    spec: &SegmentSpec,
+    segment: &Segment,
+) -> Option<LimitKind> {
+    if spec.imposed {
+        return None;
+    }
+    let control = segment.path.control();
+    let ws = problem.workspace;
+    let yaw_max = problem.vehicle.yaw_max_rad;
+    // Within rounding of the bound: the scene loader and the editor clamp to it exactly.
+    let slack = 1e-9;
+    control.iter().enumerate().find_map(|(i, point)| {
+        let fixed = i == 0 || i + 1 == control.len() || spec.pinned.get(i) == Some(&true);
+        if !fixed {
+            return None;
+        }
+        if (0..3).any(|c| point[c] < ws.min[c] - slack || point[c] > ws.max[c] + slack) {
+            Some(LimitKind::Workspace)
+        } else if point[3].abs() > yaw_max + slack {
+            Some(LimitKind::Yaw)
+        } else {
+            None
+        }
+    })
 }
 
 /// Refinement stops once the grid holds this many times the scene's samples.
