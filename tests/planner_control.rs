@@ -194,3 +194,30 @@ fn a_pinned_point_outside_the_workspace_is_reported_infeasible_at_once() {
     let result = plan(&problem, &PlanSettings::default(), None, Control::default());
     assert_eq!(result.status, PlanStatus::Converged, "{:?}", result.binding);
 }
+
+#[test]
+fn a_failure_more_samples_cannot_mend_stops_the_refinement() {
+    // An imposed spline whose control polygon dips below the floor: the path leaves the
+    // workspace whatever the motion, so every dense check fails there. The grid must stop
+    // growing at its cap (8x the scene's samples) and the plan say it is not verified.
+    let mut problem = straight_problem(2, true);
+    let spec = &mut problem.segments[0];
+    let mut control = spec.path.control().to_vec();
+    control[1][2] = -2.0;
+    spec.path = Path::new(control).unwrap();
+    let settings = PlanSettings::default();
+    let result = plan(&problem, &settings, None, Control::default());
+    assert_eq!(result.status, PlanStatus::NotVerified);
+    assert_eq!(
+        result.verification.worst_limit().map(|w| w.limit),
+        Some(quadplan::planner::limits::LimitKind::Workspace)
+    );
+    let dense_per_sample = settings.verify_factor.max(10);
+    // The last grid may overshoot the cap by one round's splits (at most 4 pieces each).
+    let cap = 4 * 8 * problem.samples * dense_per_sample;
+    assert!(
+        result.verification.samples <= cap,
+        "{} dense samples",
+        result.verification.samples
+    );
+}
