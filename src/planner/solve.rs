@@ -677,7 +677,7 @@ fn solve_segment(
             dense_count(&grid),
             &settings.tolerances,
         );
-        // A failure that more samples cannot mend (a pinned control point outside the
+        // A failure that more samples cannot mend (an imposed path that leaves the
         // workspace, say) would otherwise grow the grid every round until the last.
         let done = status != PlanStatus::Converged
             || verification.holds
@@ -723,7 +723,7 @@ fn fixed_point_out_of_bounds(
     let control = segment.path.control();
     let ws = problem.workspace;
     let yaw_max = problem.vehicle.yaw_max_rad;
-    // Within rounding of the bound: the scene loader and the editor clamp to it exactly.
+    // A point on the bound, up to rounding, is inside.
     let slack = 1e-9;
     control.iter().enumerate().find_map(|(i, point)| {
         let fixed = i == 0 || i + 1 == control.len() || spec.pinned.get(i) == Some(&true);
