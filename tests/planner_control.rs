@@ -171,15 +171,20 @@ fn an_impossible_clearance_is_reported_infeasible_with_its_limit() {
     );
 }
 
+/// Sets coordinate `axis` of path control point `index` of the first segment to `value`.
+fn move_control_point(problem: &mut Problem, index: usize, axis: usize, value: f64) {
+    let spec = &mut problem.segments[0];
+    let mut control = spec.path.control().to_vec();
+    control[index][axis] = value;
+    spec.path = Path::new(control).unwrap();
+}
+
 #[test]
 fn a_pinned_point_outside_the_workspace_is_reported_infeasible_at_once() {
     // As after dragging control point 2 of a free path below the floor (z < 0) and letting go.
     let mut problem = straight_problem(2, false);
-    let spec = &mut problem.segments[0];
-    let mut control = spec.path.control().to_vec();
-    control[2][2] = -0.2;
-    spec.path = Path::new(control).unwrap();
-    spec.pinned[2] = true;
+    move_control_point(&mut problem, 2, 2, -0.2);
+    problem.segments[0].pinned[2] = true;
     let result = plan(&problem, &PlanSettings::default(), None, Control::default());
     assert_eq!(result.status, PlanStatus::Infeasible);
     assert_eq!(result.iterations, 0);
@@ -188,9 +193,7 @@ fn a_pinned_point_outside_the_workspace_is_reported_infeasible_at_once() {
         vec![quadplan::planner::limits::LimitKind::Workspace]
     );
     // Inside the workspace the same pin solves.
-    let mut control = problem.segments[0].path.control().to_vec();
-    control[2][2] = 0.2;
-    problem.segments[0].path = Path::new(control).unwrap();
+    move_control_point(&mut problem, 2, 2, 0.2);
     let result = plan(&problem, &PlanSettings::default(), None, Control::default());
     assert_eq!(result.status, PlanStatus::Converged, "{:?}", result.binding);
 }
@@ -201,10 +204,7 @@ fn a_failure_more_samples_cannot_mend_stops_the_refinement() {
     // workspace whatever the motion, so every dense check fails there. The grid must stop
     // growing at its cap (8x the scene's samples) and the plan say it is not verified.
     let mut problem = straight_problem(2, true);
-    let spec = &mut problem.segments[0];
-    let mut control = spec.path.control().to_vec();
-    control[1][2] = -2.0;
-    spec.path = Path::new(control).unwrap();
+    move_control_point(&mut problem, 1, 2, -2.0);
     let settings = PlanSettings::default();
     let result = plan(&problem, &settings, None, Control::default());
     assert_eq!(result.status, PlanStatus::NotVerified);
