@@ -7,13 +7,47 @@ use super::model::Vehicle;
 use super::obstacles::{Collider, Obstacle};
 use super::spline::SUPPORT;
 use super::sqp::{Nlp, Rows};
-use super::trajectory::{compose, Path, Segment, MOTION_PINNED};
+use super::trajectory::{compose, FlatJets, Path, Segment, MOTION_PINNED};
 
 /// Local AD slots of one sample: 6 path control points × 4 outputs, 6 motion points, the duration.
 const SLOTS: usize = SUPPORT * 4 + SUPPORT + 1;
 type D = Dual<SLOTS>;
 const MOTION_SLOT: usize = SUPPORT * 4;
 const DURATION_SLOT: usize = SLOTS - 1;
+
+/// The jet entries the rows read: position (clearance), acceleration, jerk and snap (attitude
+/// and rotor speeds) of each axis, and yaw with its first two derivatives.
+const JET_INPUTS: usize = 15;
+type JetDual = Dual<JET_INPUTS>;
+
+/// The entries of `jets` that the rows read, in the order of [`jets_from_inputs`].
+fn jet_inputs<S: Scalar>(jets: &FlatJets<S>) -> [S; JET_INPUTS] {
+    std::array::from_fn(|k| match k {
+        0..=2 => jets.position[k][0],
+        3..=11 => jets.position[(k - 3) / 3][2 + (k - 3) % 3],
+        _ => jets.yaw[k - 12],
+    })
+}
+
+/// Jets whose read entries are `make(k, inputs[k])` (velocity, which no row reads, is zero).
+fn jets_from_inputs<S: Scalar>(
+    inputs: &[f64; JET_INPUTS],
+    make: impl Fn(usize, f64) -> S,
+) -> FlatJets<S> {
+    let mut jets = FlatJets {
+        position: [[S::cst(0.0); 5]; 3],
+        yaw: [S::cst(0.0); 3],
+    };
+    for (k, &value) in inputs.iter().enumerate() {
+        let entry = make(k, value);
+        match k {
+            0..=2 => jets.position[k][0] = entry,
+            3..=11 => jets.position[(k - 3) / 3][2 + (k - 3) % 3] = entry,
+            _ => jets.yaw[k - 12] = entry,
+        }
+    }
+    jets
+}
 
 /// Scale of the variables in the SQP (physical = scale × scaled): sets the trust-region shape.
 const POSITION_SCALE_M: f64 = 0.3;
@@ -272,6 +306,13 @@ impl<'a> SegmentNlp<'a> {
     /// The rows of one sample as dual numbers over its local slots, and the variable behind each
     /// slot.
     fn sample_duals(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], Vec<D>) {
+        let (slot_var, jets) = self.sample_jets(segment, s);
+        (slot_var, self.jet_rows(&jets))
+    }
+
+    /// The flat outputs' time derivatives at one sample as dual numbers over its local slots,
+    /// and the variable behind each slot.
+    fn sample_jets(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], FlatJets<D>) {
         let l = &self.layout;
         let mut slot_var = [None; SLOTS];
         // Motion profile with its local variables.
@@ -330,22 +371,62 @@ impl<'a> SegmentNlp<'a> {
         });
         slot_var[DURATION_SLOT] = Some(l.duration_var);
         let duration = D::variable(segment.duration_s, DURATION_SLOT);
-        let jets = compose(&path, &motion, duration);
-        let mut duals = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
-        duals.extend(dynamic_rows(&self.problem.vehicle, &jets));
+        (slot_var, compose(&path, &motion, duration))
+    }
+
+    /// The rows of one sample from its flat outputs' time derivatives.
+    fn jet_rows<S: Scalar>(&self, jets: &FlatJets<S>) -> Vec<S> {
+        let mut rows = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
+        rows.extend(dynamic_rows(&self.problem.vehicle, jets));
         let position = [
             jets.position[0][0],
             jets.position[1][0],
             jets.position[2][0],
         ];
         for collider in &self.colliders {
-            duals.push(clearance_row(
+            rows.push(clearance_row(
                 collider,
                 &position,
                 self.problem.vehicle_radius_m,
             ));
         }
-        (slot_var, duals)
+        rows
+    }
+
+    /// Gradient and Hessian of `Σ m·row` (weights `(row within the sample, m)`) with respect to
+    /// the jet entries the rows read ([`JET_INPUTS`]), at `jets`: exact gradients by dual
+    /// numbers, the Hessian by forward differences of them.
+    fn jet_space_hessian(
+        &self,
+        jets: &[f64; JET_INPUTS],
+        weights: &[(usize, f64)],
+    ) -> ([f64; JET_INPUTS], [[f64; JET_INPUTS]; JET_INPUTS]) {
+        let gradient = |q: &[f64; JET_INPUTS]| -> [f64; JET_INPUTS] {
+            let rows = self.jet_rows(&jets_from_inputs::<JetDual>(q, |k, v| {
+                JetDual::variable(v, k)
+            }));
+            let mut g = [0.0; JET_INPUTS];
+            for &(local, m) in weights {
+                for (gk, dk) in g.iter_mut().zip(&rows[local].d) {
+                    *gk += m * dk;
+                }
+            }
+            g
+        };
+        let g0 = gradient(jets);
+        let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
+        for col in 0..JET_INPUTS {
+            let step = 1e-6 * jets[col].abs().max(1.0);
+            let mut q = *jets;
+            q[col] += step;
+            let g1 = gradient(&q);
+            for (row, h) in hessian.iter_mut().enumerate() {
+                h[col] = (g1[row] - g0[row]) / step;
+            }
+        }
+        let symmetric =
+            std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (hessian[a][b] + hessian[b][a])));
+        (g0, symmetric)
     }
 
     /// Rows of one sample, appended to `rows` (gradients in scaled variables).
@@ -403,9 +484,16 @@ impl Nlp for SegmentNlp<'_> {
     fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
         &self.linear
     }
+    /// Per active sample, the chain rule through the flat outputs' jets q: with
+    /// L = Σ m·row(q(x)), ∇²L = Jᵀ (∇²_q L) J + Σ_k (∂L/∂q_k) ∇²q_k, J = ∂q/∂x. The jets are
+    /// linear in the path's control points for a fixed motion and duration, so the second term
+    /// has no path-path block and needs differences in the motion and duration slots only (7 of
+    /// 31); the first needs the rows' Hessian in 15 jet entries. Both come from forward
+    /// differences of exact (dual-number) gradients.
     fn lagrangian_hessian(&self, x: &[f64], multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
         let n = self.dimension();
         let per_sample = self.rows_per_sample();
+        let scale = &self.layout.scale;
         let segment = self.unpack(x);
         // Multipliers grouped by sample.
         let mut by_sample: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
@@ -421,41 +509,75 @@ impl Nlp for SegmentNlp<'_> {
         let mut perturbed = segment.clone();
         for (sample, weights) in by_sample {
             let s = *self.grid.get(sample)?;
-            let (slot_var, base) = self.sample_duals(&segment, s);
-            let weighted = |duals: &[D]| -> [f64; SLOTS] {
+            let (slot_var, jets) = self.sample_jets(&segment, s);
+            let inputs = jet_inputs(&jets);
+            let values = inputs.map(|d| d.v);
+            let (weight, jet_hessian) = self.jet_space_hessian(&values, &weights);
+            // Gradient of φ = Σ_k (∂L/∂q_k) q_k over the slots.
+            let phi_gradient = |inputs: &[D; JET_INPUTS]| -> [f64; SLOTS] {
                 let mut g = [0.0; SLOTS];
-                for &(local, m) in &weights {
-                    for (gk, dk) in g.iter_mut().zip(&duals[local].d) {
-                        *gk += m * dk;
+                for (w, q) in weight.iter().zip(inputs) {
+                    for (gk, dk) in g.iter_mut().zip(&q.d) {
+                        *gk += w * dk;
                     }
                 }
                 g
             };
-            let g0 = weighted(&base);
+            let g0 = phi_gradient(&inputs);
             let active: Vec<(usize, usize)> = slot_var
                 .iter()
                 .enumerate()
                 .filter_map(|(k, v)| v.map(|v| (k, v)))
                 .collect();
             let dim = active.len();
-            // Columns by forward differences of the exact gradient (in scaled variables).
             let mut local = nalgebra::DMatrix::<f64>::zeros(dim, dim);
-            for (col, &(_, v)) in active.iter().enumerate() {
+            // Jᵀ (∇²_q L) J, in physical slot units.
+            let jacobian: Vec<[f64; JET_INPUTS]> = active
+                .iter()
+                .map(|&(k, _)| inputs.map(|q| q.d[k]))
+                .collect();
+            let weighted: Vec<[f64; JET_INPUTS]> = jacobian
+                .iter()
+                .map(|j| {
+                    std::array::from_fn(|b| (0..JET_INPUTS).map(|a| j[a] * jet_hessian[a][b]).sum())
+                })
+                .collect();
+            for r in 0..dim {
+                for c in 0..dim {
+                    local[(r, c)] = (0..JET_INPUTS)
+                        .map(|a| weighted[r][a] * jacobian[c][a])
+                        .sum();
+                }
+            }
+            // Σ_k (∂L/∂q_k) ∇²q_k: columns of the motion and duration slots, mirrored into
+            // their rows; the path-path block is zero.
+            for (col, &(k, v)) in active.iter().enumerate() {
+                if k < MOTION_SLOT {
+                    continue;
+                }
                 // Perturbed in place and restored: a clone per column cost more than the sample.
                 self.set_variable(&mut perturbed, v, x[v] + step);
-                let (vars2, duals2) = self.sample_duals(&perturbed, s);
+                let (vars2, jets2) = self.sample_jets(&perturbed, s);
                 self.set_variable(&mut perturbed, v, x[v]);
                 if vars2 != slot_var {
                     continue; // crossed a knot span; leave this column out
                 }
-                let g1 = weighted(&duals2);
-                for (row, &(k, vr)) in active.iter().enumerate() {
-                    local[(row, col)] = (g1[k] - g0[k]) / step * self.layout.scale[vr];
+                let g1 = phi_gradient(&jet_inputs(&jets2));
+                for (row, &(kr, _)) in active.iter().enumerate() {
+                    // In physical units of the row's slot per scaled unit of the column's.
+                    let entry = (g1[kr] - g0[kr]) / step / scale[v];
+                    if kr < MOTION_SLOT {
+                        local[(row, col)] += entry;
+                        local[(col, row)] += entry;
+                    } else {
+                        local[(row, col)] += 0.5 * entry;
+                        local[(col, row)] += 0.5 * entry;
+                    }
                 }
             }
             for (r, &(_, vr)) in active.iter().enumerate() {
                 for (c, &(_, vc)) in active.iter().enumerate() {
-                    hessian[vr * n + vc] += 0.5 * (local[(r, c)] + local[(c, r)]);
+                    hessian[vr * n + vc] += local[(r, c)] * scale[vr] * scale[vc];
                 }
             }
         }
@@ -581,6 +703,72 @@ mod tests {
             }
         }
         assert!(worst > 0.0);
+    }
+
+    /// The Lagrangian Hessian (built through the jets) against central differences of the exact
+    /// gradients of `rows`, every variable pair, on samples with dynamic and clearance rows.
+    #[test]
+    fn lagrangian_hessian_matches_finite_differences() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let mut path = spec.path.clone();
+        for (i, p) in path.control_mut().iter_mut().enumerate() {
+            p[0] += 0.3 * (i as f64).sin();
+            p[2] += 0.4 * (i as f64 * 0.9).cos();
+            p[3] = 0.05 * (i as f64 * 0.7).sin();
+        }
+        let start = Segment {
+            path,
+            motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
+            duration_s: 7.0,
+        };
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
+        let x = nlp.pack(&start);
+        let n = nlp.dimension();
+        let per_sample = nlp.rows_per_sample();
+        let multipliers: Vec<(usize, f64)> = [3, 7, 11]
+            .iter()
+            .flat_map(|&sample| {
+                (0..per_sample)
+                    .map(move |local| (sample * per_sample + local, 0.2 + 0.1 * local as f64))
+            })
+            .collect();
+        let lagrangian_gradient = |x: &[f64]| {
+            let rows = nlp.rows(x);
+            let mut g = vec![0.0; n];
+            for &(i, m) in &multipliers {
+                for &(j, d) in rows.gradient(i) {
+                    g[j] += m * d;
+                }
+            }
+            g
+        };
+        let hessian = nlp.lagrangian_hessian(&x, &multipliers).unwrap();
+        let h = 1e-5;
+        let mut reference = vec![0.0; n * n];
+        for v in 0..n {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[v] += h;
+            xm[v] -= h;
+            let (gp, gm) = (lagrangian_gradient(&xp), lagrangian_gradient(&xm));
+            for r in 0..n {
+                reference[r * n + v] = (gp[r] - gm[r]) / (2.0 * h);
+            }
+        }
+        let largest = reference.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(largest > 1e-3, "a Hessian worth checking: {largest}");
+        for r in 0..n {
+            for c in 0..n {
+                let (exact, fd) = (
+                    hessian[r * n + c],
+                    0.5 * (reference[r * n + c] + reference[c * n + r]),
+                );
+                assert!(
+                    (exact - fd).abs() < 1e-4 * largest,
+                    "entry ({r}, {c}): {exact} against {fd} (largest {largest})"
+                );
+            }
+        }
     }
 
     #[test]
