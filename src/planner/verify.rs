@@ -13,7 +13,8 @@ use serde::Serialize;
 /// than what a downstream checker of the CSV allows (0.1 % rotor speed, 0.01°, 2 mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
-    /// Relative excess allowed on rotor speed and torque limits.
+    /// Relative excess allowed on rotor speed and torque limits (of w_max for both speed
+    /// limits, of τ_max for the torque).
     pub rotor_rel: f64,
     /// Excess allowed on attitude limits, rad.
     pub angle_rad: f64,
@@ -203,9 +204,11 @@ fn check_sample(
         let kind = LimitKind::RotorSpeedMax { rotor };
         worst_ratio =
             worst_ratio.max(tracker.record(kind, s.t_s, w - max, max, tol.rotor_rel * max));
+        // Relative to w_max, as the optimizer scales both rotor rows: a share of the small
+        // w_min would sit below the optimizer's own feasibility tolerance for that row.
         let kind = LimitKind::RotorSpeedMin { rotor };
         worst_ratio =
-            worst_ratio.max(tracker.record(kind, s.t_s, min - w, min, tol.rotor_rel * min));
+            worst_ratio.max(tracker.record(kind, s.t_s, min - w, min, tol.rotor_rel * max));
         let kind = LimitKind::RotorTorque { rotor };
         let excess = s.torque_nm[i].abs() - tau_max;
         worst_ratio =
