@@ -655,33 +655,10 @@ fn solve_segment(
                 });
             }
         };
-        // A failure that more samples cannot mend (an imposed path that leaves the
-        // workspace, say) would otherwise grow the grid every round until the last.
-        let last_round = round == settings.max_refinements
-            || grid.len() >= MAX_GRID_GROWTH * problem.samples.max(2);
-        // Until the last round, a nearly converged iterate that fails the dense check ends
-        // the round: converging tightly on a grid that is about to be refined is wasted.
-        let mut check = |x: &[f64]| {
-            verify(
-                problem,
-                &single(&nlp.unpack(x)),
-                dense_count(&grid),
-                &settings.tolerances,
-            )
-            .holds
-        };
-        let result = sqp::solve_with_checkpoint(
-            &nlp,
-            &x0,
-            &settings.sqp,
-            control.cancel,
-            &mut observe,
-            (!last_round).then_some(&mut check as sqp::Checkpoint),
-        );
+        let result = sqp::solve(&nlp, &x0, &settings.sqp, control.cancel, &mut observe);
         iterations += result.iterations;
         let status = match result.status {
-            // Not converged on the final grid, which the refinement below then makes.
-            SqpStatus::Converged | SqpStatus::CheckpointRejected => PlanStatus::Converged,
+            SqpStatus::Converged => PlanStatus::Converged,
             SqpStatus::Infeasible => PlanStatus::Infeasible,
             SqpStatus::IterationLimit => PlanStatus::IterationLimit,
             SqpStatus::TimeLimit => PlanStatus::TimeLimit,
@@ -689,9 +666,7 @@ fn solve_segment(
             SqpStatus::NumericalFailure => PlanStatus::NumericalFailure,
         };
         let x = match (&result.status, &result.best_feasible) {
-            (SqpStatus::Converged | SqpStatus::CheckpointRejected, _) | (_, None) => {
-                result.x.clone()
-            }
+            (SqpStatus::Converged, _) | (_, None) => result.x.clone(),
             (_, Some(best)) => best.clone(),
         };
         current = nlp.unpack(&x);
@@ -702,7 +677,12 @@ fn solve_segment(
             dense_count(&grid),
             &settings.tolerances,
         );
-        let done = status != PlanStatus::Converged || verification.holds || last_round;
+        // A failure that more samples cannot mend (an imposed path that leaves the
+        // workspace, say) would otherwise grow the grid every round until the last.
+        let done = status != PlanStatus::Converged
+            || verification.holds
+            || round == settings.max_refinements
+            || grid.len() >= MAX_GRID_GROWTH * problem.samples.max(2);
         let failures = verification.failures.clone();
         outcome = Some(SegmentOutcome {
             segment: current.clone(),

@@ -115,9 +115,6 @@ pub struct SqpSettings {
     pub max_radius: f64,
     /// Initial penalty weight μ.
     pub initial_penalty: f64,
-    /// A nearly feasible iterate whose step promises less than this share of the objective is
-    /// nearly converged: the checkpoint of [`solve_with_checkpoint`] sees it (once per run).
-    pub checkpoint_tol: f64,
 }
 
 impl Default for SqpSettings {
@@ -130,7 +127,6 @@ impl Default for SqpSettings {
             initial_radius: 0.5,
             max_radius: 5.0,
             initial_penalty: 1.0,
-            checkpoint_tol: 1e-3,
         }
     }
 }
@@ -150,9 +146,6 @@ pub enum SqpStatus {
     Cancelled,
     /// The QP subproblem failed numerically.
     NumericalFailure,
-    /// The checkpoint of [`solve_with_checkpoint`] rejected a nearly converged iterate (the
-    /// result's `x`).
-    CheckpointRejected,
 }
 
 /// One iterate, as reported to an observer.
@@ -198,25 +191,6 @@ pub fn solve(
     settings: &SqpSettings,
     cancel: Option<&AtomicBool>,
     observe: &mut dyn FnMut(&SqpIterate),
-) -> SqpResult {
-    solve_with_checkpoint(nlp, x0, settings, cancel, observe, None)
-}
-
-/// A caller's check of an iterate: `true` to go on.
-pub type Checkpoint<'a> = &'a mut dyn FnMut(&[f64]) -> bool;
-
-/// [`solve`], with a `checkpoint` that sees the first nearly converged iterate (violation at
-/// most ten times the feasibility tolerance, and a step that promises less than
-/// [`SqpSettings::checkpoint_tol`] of the objective) and says whether to go on. A caller whose
-/// rows only sample the true constraints learns there, early, that the samples must be
-/// refined, instead of converging tightly on samples it is about to replace.
-pub fn solve_with_checkpoint(
-    nlp: &dyn Nlp,
-    x0: &[f64],
-    settings: &SqpSettings,
-    cancel: Option<&AtomicBool>,
-    observe: &mut dyn FnMut(&SqpIterate),
-    mut checkpoint: Option<Checkpoint>,
 ) -> SqpResult {
     let n = nlp.dimension();
     let c = nlp.objective().to_vec();
@@ -314,16 +288,6 @@ pub fn solve_with_checkpoint(
         // the tolerance is stationary to that tolerance; elsewhere a small promise may only mean
         // a small region, so it must be far smaller.
         let interior_feasible = violation <= settings.feasibility_tol && inside_region;
-        if violation <= 10.0 * settings.feasibility_tol
-            && model_decrease <= settings.checkpoint_tol * (1.0 + objective.abs())
-        {
-            if let Some(check) = checkpoint.take() {
-                if !check(&x) {
-                    status = SqpStatus::CheckpointRejected;
-                    break;
-                }
-            }
-        }
         let converged_model = model_decrease
             <= settings.optimality_tol
                 * (1.0 + objective.abs())
@@ -889,48 +853,6 @@ mod tests {
             (r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5,
             "{r:?}"
         );
-    }
-
-    /// The checkpoint sees one nearly converged, nearly feasible iterate; rejecting it ends the
-    /// run there, accepting it changes nothing.
-    #[test]
-    fn a_checkpoint_sees_one_nearly_converged_iterate() {
-        let problem = disk(vec![]);
-        let settings = SqpSettings::default();
-        let plain = solve(&problem, &[3.0, 0.5], &settings, None, &mut |_| {});
-        let objective = |x: &[f64]| x[0] + x[1];
-        for accept in [false, true] {
-            let mut seen = Vec::new();
-            let mut check = |x: &[f64]| {
-                seen.push(x.to_vec());
-                accept
-            };
-            let r = solve_with_checkpoint(
-                &problem,
-                &[3.0, 0.5],
-                &settings,
-                None,
-                &mut |_| {},
-                Some(&mut check),
-            );
-            assert_eq!(seen.len(), 1, "{seen:?}");
-            let x = &seen[0];
-            let violation = x[0] * x[0] + x[1] * x[1] - 1.0;
-            assert!(violation <= 10.0 * settings.feasibility_tol, "{x:?}");
-            let gap = objective(x) - objective(&plain.x);
-            assert!((-1e-6..1e-2).contains(&gap), "{x:?} against {:?}", plain.x);
-            if accept {
-                assert_eq!(r.status, SqpStatus::Converged);
-                assert_eq!(
-                    (r.x.clone(), r.iterations),
-                    (plain.x.clone(), plain.iterations)
-                );
-            } else {
-                assert_eq!(r.status, SqpStatus::CheckpointRejected);
-                assert_eq!(&r.x, x);
-                assert!(r.iterations <= plain.iterations);
-            }
-        }
     }
 
     #[test]
