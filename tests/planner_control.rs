@@ -221,3 +221,37 @@ fn a_failure_more_samples_cannot_mend_stops_the_refinement() {
         result.verification.samples
     );
 }
+
+#[test]
+fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
+    // A warm re-solve of the default scene that ends at the grid cap with one rotor-speed peak
+    // between samples 1.2e-4 over w_max (tolerance 1e-4): a final solve with the sampled
+    // limits backed off by four times that excess holds on the dense check.
+    let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    let cold = plan(scene.problem(), &settings, None, Control::default());
+    assert_eq!(cold.status, PlanStatus::Converged);
+    let mut moved = scene.problem().clone();
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[7][0] += 0.5;
+    moved.segments[0].path = Path::new(control).unwrap();
+    moved.segments[0].pinned[7] = true;
+    let warm = plan(
+        &moved,
+        &settings,
+        Some(&cold.trajectory),
+        Control::default(),
+    );
+    assert_eq!(
+        warm.status,
+        PlanStatus::Converged,
+        "{:?}",
+        warm.verification.worst_limit()
+    );
+    assert!(warm.verification.holds);
+    let duration_s = warm.trajectory.duration_s();
+    assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
+}

@@ -127,6 +127,8 @@ pub(crate) struct SegmentNlp<'a> {
     linear: Vec<(Vec<(usize, f64)>, f64)>,
     /// Kind of each row, in row order.
     kinds: Vec<(LimitKind, usize)>,
+    /// Added to every sampled row: a back-off from the limits (normalised units).
+    margin: f64,
 }
 
 impl<'a> SegmentNlp<'a> {
@@ -233,7 +235,14 @@ impl<'a> SegmentNlp<'a> {
             hi,
             linear,
             kinds,
+            margin: 0.0,
         }
+    }
+
+    /// The same transcription with every sampled row backed off its limit by `margin`
+    /// (normalised units), so that peaks between the samples stay within it.
+    pub(crate) fn with_margin(self, margin: f64) -> Self {
+        Self { margin, ..self }
     }
 
     /// The scaled variable vector of a segment.
@@ -435,7 +444,7 @@ impl<'a> SegmentNlp<'a> {
         let (slot_var, duals) = self.sample_duals(segment, s);
         for g in duals {
             rows.push(
-                g.v,
+                g.v + self.margin,
                 g.d.iter()
                     .zip(&slot_var)
                     .filter_map(|(&d, v)| v.map(|v| (v, d)))

@@ -639,9 +639,10 @@ fn solve_segment(
             current = nlp.unpack(best);
         }
     }
-    let mut outcome = None;
-    for round in 0..=settings.max_refinements {
-        let nlp = SegmentNlp::new(problem, spec, &current, grid.clone());
+    let mut outcome: Option<SegmentOutcome> = None;
+    let mut margin = 0.0;
+    for round in 0.. {
+        let nlp = SegmentNlp::new(problem, spec, &current, grid.clone()).with_margin(margin);
         let x0 = nlp.pack(&current);
         let mut observe = |it: &sqp::SqpIterate| {
             if let Some(observer) = control.observer {
@@ -677,22 +678,40 @@ fn solve_segment(
             dense_count(&grid),
             &settings.tolerances,
         );
-        // A failure that more samples cannot mend (an imposed path that leaves the
-        // workspace, say) would otherwise grow the grid every round until the last.
-        let done = status != PlanStatus::Converged
-            || verification.holds
-            || round == settings.max_refinements
-            || grid.len() >= MAX_GRID_GROWTH * problem.samples.max(2);
-        let failures = verification.failures.clone();
-        outcome = Some(SegmentOutcome {
+        let holds = status == PlanStatus::Converged && verification.holds;
+        let candidate = SegmentOutcome {
             segment: current.clone(),
             status,
             iterations,
             verification,
             binding,
-        });
+        };
+        if margin > 0.0 {
+            // The backed-off solve replaces the one before only where it holds.
+            if holds {
+                outcome = Some(candidate);
+            }
+            break;
+        }
+        let done = status != PlanStatus::Converged || holds;
+        let failures = candidate.verification.failures.clone();
+        let excess = candidate.verification.max_violation();
+        outcome = Some(candidate);
         if done {
             break;
+        }
+        // A failure that more samples cannot mend (an imposed path that leaves the
+        // workspace, say) would otherwise grow the grid every round until the last.
+        if round >= settings.max_refinements
+            || grid.len() >= MAX_GRID_GROWTH * problem.samples.max(2)
+        {
+            // No more samples: a peak between them that still exceeds its tolerance by a
+            // little is kept in by backing the sampled limits off by a few times its excess.
+            if !(excess > 0.0 && excess <= MAX_BACKOFF) {
+                break;
+            }
+            margin = BACKOFF_PER_EXCESS * excess;
+            continue;
         }
         refine(&mut grid, &failures, current.duration_s);
         densify_at_peaks(problem, &current, &mut grid, settings.verify_factor);
@@ -708,6 +727,14 @@ fn solve_segment(
         None => unreachable!("the refinement loop runs at least once"),
     }
 }
+
+/// Largest relative excess (of the limit's size) on the dense check that a final, backed-off
+/// solve tries to mend, ten times the rotor-speed tolerance: the back-off costs T, and a
+/// larger excess means a grid too coarse for the trajectory, which is reported as it is.
+const MAX_BACKOFF: f64 = 1e-3;
+/// Back-off of the sampled rows per unit of relative excess: rotor rows are normalised in w²,
+/// whose relative excess is twice that of w, and twice again for the peak to move.
+const BACKOFF_PER_EXCESS: f64 = 4.0;
 
 /// The limit that a fixed control point (start, goal or pinned) of a free path breaks, if any:
 /// the optimizer bounds every control point by the workspace and the yaw range, and it cannot
