@@ -410,13 +410,29 @@ impl<'a> SegmentNlp<'a> {
         jets: &[f64; JET_INPUTS],
         weights: &[(usize, f64)],
     ) -> ([f64; JET_INPUTS], [[f64; JET_INPUTS]; JET_INPUTS]) {
+        // Only the weighted rows are evaluated: a sample near one obstacle of a hundred needs
+        // one distance query, not a hundred. The dynamic rows read no position and the
+        // clearance rows nothing but, so only the columns of weighted kinds are differenced.
+        let dynamic = weights.iter().any(|&(local, _)| local < DYNAMIC_ROWS);
+        let clearance = weights.iter().any(|&(local, _)| local >= DYNAMIC_ROWS);
         let gradient = |q: &[f64; JET_INPUTS]| -> [f64; JET_INPUTS] {
-            let rows = self.jet_rows(&jets_from_inputs::<JetDual>(q, |k, v| {
-                JetDual::variable(v, k)
-            }));
+            let jets = jets_from_inputs::<JetDual>(q, |k, v| JetDual::variable(v, k));
+            let rows = dynamic.then(|| dynamic_rows(&self.problem.vehicle, &jets));
+            let position = [
+                jets.position[0][0],
+                jets.position[1][0],
+                jets.position[2][0],
+            ];
             let mut g = [0.0; JET_INPUTS];
             for &(local, m) in weights {
-                for (gk, dk) in g.iter_mut().zip(&rows[local].d) {
+                let row = match (local.checked_sub(DYNAMIC_ROWS), &rows) {
+                    (None, Some(rows)) => rows[local],
+                    (Some(o), _) => {
+                        clearance_row(&self.colliders[o], &position, self.problem.vehicle_radius_m)
+                    }
+                    (None, None) => continue,
+                };
+                for (gk, dk) in g.iter_mut().zip(&row.d) {
                     *gk += m * dk;
                 }
             }
@@ -425,6 +441,10 @@ impl<'a> SegmentNlp<'a> {
         let g0 = gradient(jets);
         let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
         for col in 0..JET_INPUTS {
+            let position_column = col < 3;
+            if (position_column && !clearance) || (!position_column && !dynamic) {
+                continue;
+            }
             let step = 1e-6 * jets[col].abs().max(1.0);
             let mut q = *jets;
             q[col] += step;
