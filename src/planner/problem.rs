@@ -685,22 +685,28 @@ mod tests {
         }
     }
 
+    /// A start off the straight line in every output, with an uneven motion profile.
+    fn curved_start(spec: &SegmentSpec) -> Segment {
+        let mut path = spec.path.clone();
+        for (i, p) in path.control_mut().iter_mut().enumerate() {
+            p[0] += 0.3 * (i as f64).sin();
+            p[1] -= 0.2 * (i as f64 * 1.3).cos();
+            p[2] += 0.4 * (i as f64 * 0.9).cos();
+            p[3] = 0.05 * (i as f64 * 0.7).sin();
+        }
+        Segment {
+            path,
+            motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
+            duration_s: 7.0,
+        }
+    }
+
     /// Every Jacobian entry (path, motion, duration) against central finite differences.
     #[test]
     fn jacobian_matches_finite_differences() {
         let problem = problem_with_obstacle();
         let spec = &problem.segments[0];
-        let mut path = spec.path.clone();
-        for (i, p) in path.control_mut().iter_mut().enumerate() {
-            p[0] += 0.3 * (i as f64).sin();
-            p[1] -= 0.2 * (i as f64 * 1.3).cos();
-            p[3] = 0.05 * (i as f64 * 0.7).sin();
-        }
-        let start = Segment {
-            path,
-            motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
-            duration_s: 7.0,
-        };
+        let start = curved_start(spec);
         let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
         let x = nlp.pack(&start);
         let rows = nlp.rows(&x);
@@ -740,17 +746,7 @@ mod tests {
     fn lagrangian_hessian_matches_finite_differences() {
         let problem = problem_with_obstacle();
         let spec = &problem.segments[0];
-        let mut path = spec.path.clone();
-        for (i, p) in path.control_mut().iter_mut().enumerate() {
-            p[0] += 0.3 * (i as f64).sin();
-            p[2] += 0.4 * (i as f64 * 0.9).cos();
-            p[3] = 0.05 * (i as f64 * 0.7).sin();
-        }
-        let start = Segment {
-            path,
-            motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
-            duration_s: 7.0,
-        };
+        let start = curved_start(spec);
         let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
         let x = nlp.pack(&start);
         let n = nlp.dimension();
