@@ -649,7 +649,7 @@ fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
     }
     push_row(&mut std::iter::once((slack, -1.0)), 0.0);
     let m = b.len();
-    let a = CscMatrix::new_from_triplets(m, n + 1, tri_i, tri_j, tri_v);
+    let a = csc_from_row_major(m, n + 1, &tri_i, &tri_j, &tri_v);
     let p = hessian.to_csc_upper(n + 1);
     let mut q = nlp.objective().to_vec();
     q.push(penalty);
@@ -691,6 +691,35 @@ fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
         row_multipliers,
         working: kept.to_vec(),
     })
+}
+
+/// A compressed-column matrix from entries pushed in row order (`rows` non-decreasing): a
+/// counting sort by column keeps each column's rows in order, which is the matrix
+/// `CscMatrix::new_from_triplets` builds, without its comparison sort (a few per cent of a
+/// solve, at a few thousand entries per QP).
+fn csc_from_row_major(
+    m: usize,
+    n: usize,
+    rows: &[usize],
+    cols: &[usize],
+    values: &[f64],
+) -> CscMatrix<f64> {
+    let mut colptr = vec![0; n + 1];
+    for &j in cols {
+        colptr[j + 1] += 1;
+    }
+    for j in 0..n {
+        colptr[j + 1] += colptr[j];
+    }
+    let mut next = colptr.clone();
+    let mut rowval = vec![0; values.len()];
+    let mut nzval = vec![0.0; values.len()];
+    for ((&i, &j), &v) in rows.iter().zip(cols).zip(values) {
+        rowval[next[j]] = i;
+        nzval[next[j]] = v;
+        next[j] += 1;
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
 }
 
 /// A dense symmetric positive-definite matrix (the Hessian approximation).
@@ -852,6 +881,20 @@ mod tests {
         assert!(
             (r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5,
             "{r:?}"
+        );
+    }
+
+    #[test]
+    fn row_major_entries_make_the_triplet_matrix() {
+        let rows = [0, 0, 1, 2, 2, 2, 4];
+        let cols = [1, 3, 0, 0, 1, 3, 2];
+        let values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        let ours = csc_from_row_major(5, 4, &rows, &cols, &values);
+        let theirs =
+            CscMatrix::new_from_triplets(5, 4, rows.to_vec(), cols.to_vec(), values.to_vec());
+        assert_eq!(
+            (&ours.colptr, &ours.rowval, &ours.nzval),
+            (&theirs.colptr, &theirs.rowval, &theirs.nzval)
         );
     }
 
