@@ -8,6 +8,7 @@ pub mod limits;
 pub mod model;
 pub mod obstacles;
 pub mod problem;
+pub mod qp;
 pub mod routes;
 pub mod solve;
 pub mod spline;

@@ -596,8 +596,94 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
     Some(Step { working, ..step })
 }
 
-/// One QP over the nonlinear rows `kept` (indices into `rows`).
+/// One QP over the nonlinear rows `kept` (indices into `rows`): by the dense interior-point
+/// method of [`super::qp`], or by Clarabel where that one does not converge.
 fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
+    solve_qp_dense(region, rows, kept).or_else(|| solve_qp_clarabel(region, rows, kept))
+}
+
+/// The subproblem with dense rows: the `kept` nonlinear rows, then the linear ones; the trust
+/// region and the variable bounds as bounds.
+fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
+    let Region {
+        nlp,
+        x,
+        hessian,
+        radius,
+        scaling,
+        penalty,
+        lo,
+        hi,
+    } = *region;
+    let n = x.len();
+    let width = n + 1; // the elastic slack is the last variable
+    let linear = nlp.linear_rows();
+    let m = kept.len() + linear.len();
+    let mut g = vec![0.0; m * width];
+    let mut h = Vec::with_capacity(m);
+    for (r, &i) in kept.iter().enumerate() {
+        let row = &mut g[r * width..(r + 1) * width];
+        for &(j, v) in rows.gradient(i) {
+            row[j] += v;
+        }
+        row[n] = -1.0;
+        h.push(-rows.values[i]);
+    }
+    for (r, (a, rhs)) in linear.iter().enumerate() {
+        let row = &mut g[(kept.len() + r) * width..(kept.len() + r + 1) * width];
+        for &(j, v) in a {
+            row[j] += v;
+        }
+        let ax: f64 = a.iter().map(|&(j, v)| v * x[j]).sum();
+        h.push((rhs - ax).max(0.0));
+    }
+    let mut lower = Vec::with_capacity(width);
+    let mut upper = Vec::with_capacity(width);
+    for j in 0..n {
+        let r = radius * scaling[j];
+        upper.push((hi[j] - x[j]).min(r).max(0.0));
+        lower.push((lo[j] - x[j]).max(-r).min(0.0));
+    }
+    lower.push(0.0);
+    upper.push(f64::INFINITY);
+    let mut p = vec![0.0; width * width];
+    for i in 0..n {
+        p[i * width..i * width + n].copy_from_slice(&hessian.a[i * n..(i + 1) * n]);
+    }
+    let mut q = nlp.objective().to_vec();
+    q.push(penalty);
+    let qp = super::qp::Qp {
+        hessian: &p,
+        linear: &q,
+        rows: &g,
+        rhs: &h,
+        lower: &lower,
+        upper: &upper,
+    };
+    let solution = super::qp::solve(&qp, &super::qp::QpSettings::default()).ok()?;
+    let d = solution.x[..n].to_vec();
+    let z = &solution.row_multipliers[..kept.len()];
+    Some(Step {
+        d,
+        slack: solution.x[n].max(0.0),
+        row_multipliers: significant_multipliers(kept, z),
+        working: kept.to_vec(),
+    })
+}
+
+/// Interior-point multipliers of inactive rows are tiny but not zero: keep the ones that
+/// matter, so that the Lagrangian Hessian is built from the active samples only.
+fn significant_multipliers(kept: &[usize], z: &[f64]) -> Vec<(usize, f64)> {
+    let largest = z.iter().copied().fold(0.0_f64, f64::max);
+    kept.iter()
+        .zip(z)
+        .filter(|(_, &z)| z > 1e-7 * largest && z > 1e-12)
+        .map(|(&i, &z)| (i, z))
+        .collect()
+}
+
+/// The subproblem through Clarabel, every bound a row.
+fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
     let Region {
         nlp,
         x,
@@ -675,20 +761,10 @@ fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
     if d.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    // Interior-point multipliers of inactive rows are tiny but not zero: keep the ones that
-    // matter, so that the Lagrangian Hessian is built from the active samples only.
-    let z = &sol.z[..nonlinear_count];
-    let largest = z.iter().copied().fold(0.0_f64, f64::max);
-    let row_multipliers = kept
-        .iter()
-        .zip(z)
-        .filter(|(_, &z)| z > 1e-7 * largest && z > 1e-12)
-        .map(|(&i, &z)| (i, z))
-        .collect();
     Some(Step {
         d,
         slack: sol.x[n].max(0.0),
-        row_multipliers,
+        row_multipliers: significant_multipliers(kept, &sol.z[..nonlinear_count]),
         working: kept.to_vec(),
     })
 }
@@ -1005,6 +1081,55 @@ mod tests {
                 "{:?}",
                 generated.row_multipliers
             );
+        }
+    }
+
+    /// The dense interior-point QP and Clarabel give the same step, slack and multipliers, from
+    /// a feasible point and from one outside the polygon (where the elastic slack is positive).
+    #[test]
+    fn dense_and_clarabel_subproblems_agree() {
+        let problem = Polygon {
+            lo: vec![-10.0; 2],
+            hi: vec![0.4, 10.0],
+            sides: 60,
+        };
+        let hessian = DenseSym::from_dense(2, vec![0.3, 0.1, 0.1, 0.05], 0.0);
+        let scaling = [1.0, 0.5];
+        let (lo, hi) = problem.bounds();
+        for x in [[0.3, -0.2], [0.4, 1.6]] {
+            let rows = problem.rows(&x);
+            for (radius, penalty) in [(0.05, 1.0), (0.5, 10.0), (3.0, 1.0)] {
+                let region = Region {
+                    nlp: &problem,
+                    x: &x,
+                    hessian: &hessian,
+                    radius,
+                    scaling: &scaling,
+                    penalty,
+                    lo,
+                    hi,
+                };
+                let all: Vec<usize> = (0..rows.values.len()).collect();
+                let dense = solve_qp_dense(&region, &rows, &all).expect("dense QP");
+                let clarabel = solve_qp_clarabel(&region, &rows, &all).expect("Clarabel QP");
+                let context = format!("x {x:?} radius {radius}");
+                for (a, b) in dense.d.iter().zip(&clarabel.d) {
+                    assert!(
+                        (a - b).abs() < 1e-6,
+                        "{context}: {:?} vs {:?}",
+                        dense.d,
+                        clarabel.d
+                    );
+                }
+                assert!((dense.slack - clarabel.slack).abs() < 1e-6, "{context}");
+                let total = |s: &Step| s.row_multipliers.iter().map(|(_, m)| m).sum::<f64>();
+                assert!(
+                    (total(&dense) - total(&clarabel)).abs() < 1e-5 * (1.0 + total(&clarabel)),
+                    "{context}: {:?} vs {:?}",
+                    dense.row_multipliers,
+                    clarabel.row_multipliers
+                );
+            }
         }
     }
 
