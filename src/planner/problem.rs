@@ -623,6 +623,17 @@ impl Nlp for SegmentNlp<'_> {
         }
         rows
     }
+    fn row_values(&self, x: &[f64]) -> Vec<f64> {
+        let segment = self.unpack(x);
+        let mut values = Vec::with_capacity(self.grid.len() * self.rows_per_sample());
+        for &s in &self.grid {
+            let motion = segment.motion.derivatives(s);
+            let path = segment.path.derivatives(motion[0]);
+            let jets = compose(&path, &motion, segment.duration_s);
+            values.extend(self.jet_rows(&jets).into_iter().map(|v| v + self.margin));
+        }
+        values
+    }
 }
 
 /// Values of every row of one sample (f64, no derivatives), for verification and line searches.
@@ -698,6 +709,25 @@ mod tests {
             path,
             motion: Motion::new(&[0.1, 0.35, 0.6, 0.85]),
             duration_s: 7.0,
+        }
+    }
+
+    /// The values-only rows the SQP judges trial points by are the rows' values, margin included.
+    #[test]
+    fn row_values_are_the_rows_values() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let start = curved_start(spec);
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15)).with_margin(0.01);
+        let x = nlp.pack(&start);
+        let rows = nlp.rows(&x);
+        let values = nlp.row_values(&x);
+        assert_eq!(values.len(), rows.values.len());
+        for (i, (a, b)) in values.iter().zip(&rows.values).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "row {i}: {a} vs {b}"
+            );
         }
     }
 

@@ -852,14 +852,13 @@ fn densify_at_peaks(problem: &Problem, segment: &Segment, grid: &mut Vec<f64>, f
 
 /// Limits whose rows are (nearly) active at `x`; for an infeasible end, the violated ones.
 fn binding_limits(nlp: &SegmentNlp, x: &[f64], status: PlanStatus) -> Vec<LimitKind> {
-    let rows = nlp.rows(x);
+    let values = nlp.row_values(x);
     let threshold = if status == PlanStatus::Infeasible {
-        rows.max().map_or(0.0, |(_, v)| v * 0.5).max(1e-6)
+        (0.5 * values.iter().copied().fold(0.0, f64::max)).max(1e-6)
     } else {
         -1e-4
     };
-    let mut kinds: Vec<LimitKind> = rows
-        .values
+    let mut kinds: Vec<LimitKind> = values
         .iter()
         .enumerate()
         .filter(|(_, &v)| v >= threshold)

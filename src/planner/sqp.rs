@@ -89,6 +89,11 @@ pub trait Nlp {
     fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)];
     /// Nonlinear rows at `x`, with gradients. Row `i` must mean the same constraint at every `x`.
     fn rows(&self, x: &[f64]) -> Rows;
+    /// The values of [`Nlp::rows`] alone: the SQP judges trial points by them and needs the
+    /// gradients only where it moves. Override when values come cheaper than gradients.
+    fn row_values(&self, x: &[f64]) -> Vec<f64> {
+        self.rows(x).values
+    }
     /// The Lagrangian Hessian `Σ m_i ∇²g_i(x)` for the given row multipliers, symmetric, dense
     /// row-major `n × n` (it may be indefinite: the SQP convexifies it); `None` to let the SQP use
     /// quasi-Newton updates instead.
@@ -215,7 +220,7 @@ pub fn solve(
     let mut multipliers = vec![0.0; rows.values.len()];
     let mut best_feasible: Option<(f64, Vec<f64>)> = None;
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
-    let violation_of = |r: &Rows| r.max().map_or(0.0, |(_, v)| v.max(0.0));
+    let violation_of = |r: &Rows| worst_violation(&r.values);
 
     let status;
     let mut iteration = 0;
@@ -314,10 +319,10 @@ pub fn solve(
         }
 
         let mut trial: Vec<f64> = x.iter().zip(&step.d).map(|(a, b)| a + b).collect();
-        let mut trial_rows = nlp.rows(&trial);
+        let trial_values = nlp.row_values(&trial);
         let merit = |obj: f64, viol: f64| obj + penalty * viol;
         let mut ratio = (merit(objective, violation)
-            - merit(dot(&c, &trial), violation_of(&trial_rows)))
+            - merit(dot(&c, &trial), worst_violation(&trial_values)))
             / model_decrease;
         let mut d = step.d.clone();
         if ratio < 0.75 {
@@ -327,22 +332,24 @@ pub fn solve(
             let mut corrected = rows.clone();
             for (i, value) in corrected.values.iter_mut().enumerate() {
                 let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * d[j]).sum();
-                *value = trial_rows.values[i] - jd;
+                *value = trial_values[i] - jd;
             }
             if let Some(soc) = solve_subproblem(&region, &corrected, &step.working) {
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
-                let soc_rows = nlp.rows(&soc_trial);
+                let soc_values = nlp.row_values(&soc_trial);
                 let soc_ratio = (merit(objective, violation)
-                    - merit(dot(&c, &soc_trial), violation_of(&soc_rows)))
+                    - merit(dot(&c, &soc_trial), worst_violation(&soc_values)))
                     / model_decrease;
                 if soc_ratio > ratio {
                     ratio = soc_ratio;
                     trial = soc_trial;
-                    trial_rows = soc_rows;
                     d = soc.d;
                 }
             }
         }
+        // Gradients only at the chosen trial point: the next iterate's, or the curvature pair
+        // of a rejected step.
+        let trial_rows = nlp.rows(&trial);
         let trial_objective = dot(&c, &trial);
         let trial_violation = violation_of(&trial_rows);
         // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so only
@@ -432,6 +439,14 @@ pub fn solve(
         violation,
         multipliers,
     }
+}
+
+/// `max(0, max_i g_i)`: the worst violation of rows with these values (NaN counts as the worst).
+fn worst_violation(values: &[f64]) -> f64 {
+    values
+        .iter()
+        .map(|&v| if v.is_nan() { f64::INFINITY } else { v })
+        .fold(0.0, f64::max)
 }
 
 /// A positive semi-definite matrix from the (possibly indefinite) Lagrangian Hessian `h`: its
