@@ -1,11 +1,13 @@
 //! Solve times, release build, one thread (`parallel = false`): cold solves of the example scenes,
 //! a warm re-solve after moving one control point by 0.5 m, and how the time grows with the
-//! number of path control points, motion control points, samples and obstacles.
+//! number of path control points, motion control points, samples and obstacles; and example 1
+//! with each QP solver.
 //!
 //! Run with `cargo bench --bench solve` (a group at a time: `cargo bench --bench solve -- warm`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use quadplan::planner::obstacles::Obstacle;
+use quadplan::planner::sqp::QpSolver;
 use quadplan::planner::{plan, Control, PlanSettings, Problem};
 use std::time::Duration;
 
@@ -29,6 +31,23 @@ fn cold(c: &mut Criterion) {
     for name in ["example1", "example2", "example3-shortest", "example1-fine"] {
         let (problem, settings) = load(name);
         group.bench_function(name, |b| {
+            b.iter(|| plan(&problem, &settings, None, Control::default()))
+        });
+    }
+    group.finish();
+}
+
+/// The SQP's QP subproblems by the dense interior-point solver (the default) and by Clarabel.
+fn qp_solver(c: &mut Criterion) {
+    let (problem, settings) = load("example1");
+    let mut group = c.benchmark_group("qp solver");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    for (name, qp_solver) in [("dense", QpSolver::Dense), ("clarabel", QpSolver::Clarabel)] {
+        let mut settings = settings.clone();
+        settings.sqp.qp_solver = qp_solver;
+        group.bench_function(format!("example1 {name}"), |b| {
             b.iter(|| plan(&problem, &settings, None, Control::default()))
         });
     }
@@ -103,5 +122,5 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cold, warm, scaling);
+criterion_group!(benches, cold, warm, qp_solver, scaling);
 criterion_main!(benches);

@@ -255,3 +255,32 @@ fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
     let duration_s = warm.trajectory.duration_s();
     assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
 }
+
+/// The dense interior-point QP solver and Clarabel lead the SQP to the same verified optimum
+/// (on the imposed path, whose few variables keep the Clarabel run short).
+#[test]
+fn the_dense_qp_and_clarabel_reach_the_same_optimum() {
+    use quadplan::planner::sqp::QpSolver;
+    let problem = straight_problem(4, true);
+    let solve_with = |qp_solver| {
+        let mut settings = PlanSettings::default();
+        settings.sqp.qp_solver = qp_solver;
+        plan(&problem, &settings, None, Control::default())
+    };
+    let dense = solve_with(QpSolver::Dense);
+    let clarabel = solve_with(QpSolver::Clarabel);
+    for p in [&dense, &clarabel] {
+        assert_eq!(
+            p.status,
+            PlanStatus::Converged,
+            "{:?}",
+            p.verification.worst_limit()
+        );
+        assert!(p.verification.holds);
+    }
+    let (a, b) = (
+        dense.trajectory.duration_s(),
+        clarabel.trajectory.duration_s(),
+    );
+    assert!((a - b).abs() < 1e-4 * b, "dense {a} s, Clarabel {b} s");
+}

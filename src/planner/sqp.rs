@@ -120,6 +120,19 @@ pub struct SqpSettings {
     pub max_radius: f64,
     /// Initial penalty weight μ.
     pub initial_penalty: f64,
+    /// Which solver takes the QP subproblems.
+    pub qp_solver: QpSolver,
+}
+
+/// The solver of the SQP's QP subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QpSolver {
+    /// The dense interior-point method of [`super::qp`], with Clarabel where it does not
+    /// converge: several times faster on these small, dense subproblems.
+    #[default]
+    Dense,
+    /// Clarabel alone (sparse interior point).
+    Clarabel,
 }
 
 impl Default for SqpSettings {
@@ -132,6 +145,7 @@ impl Default for SqpSettings {
             initial_radius: 0.5,
             max_radius: 5.0,
             initial_penalty: 1.0,
+            qp_solver: QpSolver::Dense,
         }
     }
 }
@@ -265,6 +279,7 @@ pub fn solve(
             penalty,
             lo,
             hi,
+            qp_solver: settings.qp_solver,
         };
         let Some(step) = solve_subproblem(&region, &rows, &[]) else {
             // Try a smaller region once before giving up.
@@ -550,6 +565,7 @@ struct Region<'a> {
     penalty: f64,
     lo: &'a [f64],
     hi: &'a [f64],
+    qp_solver: QpSolver,
 }
 
 /// Solves the trust-region QP subproblem by constraint generation: a QP over the rows likely to
@@ -614,7 +630,12 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
 /// One QP over the nonlinear rows `kept` (indices into `rows`): by the dense interior-point
 /// method of [`super::qp`], or by Clarabel where that one does not converge.
 fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
-    solve_qp_dense(region, rows, kept).or_else(|| solve_qp_clarabel(region, rows, kept))
+    match region.qp_solver {
+        QpSolver::Dense => {
+            solve_qp_dense(region, rows, kept).or_else(|| solve_qp_clarabel(region, rows, kept))
+        }
+        QpSolver::Clarabel => solve_qp_clarabel(region, rows, kept),
+    }
 }
 
 /// The subproblem with dense rows: the `kept` nonlinear rows, then the linear ones; the trust
@@ -629,6 +650,7 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
         penalty,
         lo,
         hi,
+        ..
     } = *region;
     let n = x.len();
     let width = n + 1; // the elastic slack is the last variable
@@ -708,6 +730,7 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
         penalty,
         lo,
         hi,
+        ..
     } = *region;
     let n = x.len();
     let slack = n; // index of the elastic slack variable
@@ -1078,6 +1101,7 @@ mod tests {
                 penalty: 1.0,
                 lo,
                 hi,
+                qp_solver: QpSolver::Dense,
             };
             let all: Vec<usize> = (0..rows.values.len()).collect();
             let full = solve_qp(&region, &rows, &all).expect("full QP");
@@ -1123,6 +1147,7 @@ mod tests {
                     penalty,
                     lo,
                     hi,
+                    qp_solver: QpSolver::Dense,
                 };
                 let all: Vec<usize> = (0..rows.values.len()).collect();
                 let dense = solve_qp_dense(&region, &rows, &all).expect("dense QP");
