@@ -442,9 +442,25 @@ impl Normal {
         }
         self.matrix.copy_from(p);
         if m > 0 {
+            // Symmetric: the left half of the columns in full, then the lower right block,
+            // mirrored (three quarters of the full product's work).
             let gt = DMatrixView::from_slice_with_strides(&self.scaled, n, m, 1, n);
             let g = DMatrixView::from_slice_with_strides(&self.scaled, m, n, n, 1);
-            self.matrix.gemm(1.0, &gt, &g, 1.0);
+            let h = n / 2;
+            self.matrix
+                .columns_mut(0, h)
+                .gemm(1.0, &gt, &g.columns(0, h), 1.0);
+            self.matrix.view_mut((h, h), (n - h, n - h)).gemm(
+                1.0,
+                &gt.rows(h, n - h),
+                &g.columns(h, n - h),
+                1.0,
+            );
+            for c in h..n {
+                for r in 0..h {
+                    self.matrix[(r, c)] = self.matrix[(c, r)];
+                }
+            }
         }
         for (b, &wb) in problem.bounds.iter().zip(&w[m..]) {
             self.matrix[(b.var, b.var)] += wb;
