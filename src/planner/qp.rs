@@ -604,4 +604,127 @@ mod tests {
             Some(QpError::BadData)
         );
     }
+
+    /// Random QPs of the SQP's shape (a positive semi-definite, often singular P; dense rows
+    /// with x = 0 feasible; finite boxes, some variables fixed) against Clarabel: the same
+    /// optimal objective, a feasible point, and multipliers that satisfy stationarity.
+    #[test]
+    fn random_qps_match_clarabel() {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..40 {
+            let n = 3 + case % 9;
+            let m = 2 + (case * 7) % 25;
+            // P = BᵀB with B of rank at most n − 1 (singular, like the slack's direction).
+            let rank = n - 1;
+            let b: Vec<f64> = (0..rank * n).map(|_| uniform()).collect();
+            let mut p = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    p[i * n + j] = (0..rank).map(|k| b[k * n + i] * b[k * n + j]).sum();
+                }
+            }
+            let q: Vec<f64> = (0..n).map(|_| 3.0 * uniform()).collect();
+            let g: Vec<f64> = (0..m * n).map(|_| uniform()).collect();
+            let h: Vec<f64> = (0..m).map(|_| uniform().abs()).collect();
+            let mut lower: Vec<f64> = (0..n).map(|_| -0.1 - uniform().abs()).collect();
+            let mut upper: Vec<f64> = (0..n).map(|_| 0.1 + uniform().abs()).collect();
+            if case % 5 == 0 {
+                (lower[0], upper[0]) = (0.0, 0.0);
+            }
+            let qp = Qp {
+                hessian: &p,
+                linear: &q,
+                rows: &g,
+                rhs: &h,
+                lower: &lower,
+                upper: &upper,
+            };
+            let dense = solve(&qp, &QpSettings::default()).expect("dense solve");
+            let objective = |x: &[f64]| {
+                let px: Vec<f64> = (0..n)
+                    .map(|i| (0..n).map(|j| p[i * n + j] * x[j]).sum())
+                    .collect();
+                0.5 * dot(x, &px) + dot(&q, x)
+            };
+            // Clarabel on the same problem, bounds as rows.
+            let (mut ti, mut tj, mut tv, mut rhs) = (vec![], vec![], vec![], h.clone());
+            for i in 0..m {
+                for j in 0..n {
+                    ti.push(i);
+                    tj.push(j);
+                    tv.push(g[i * n + j]);
+                }
+            }
+            for j in 0..n {
+                for (sign, bound) in [(1.0, upper[j]), (-1.0, -lower[j])] {
+                    ti.push(rhs.len());
+                    tj.push(j);
+                    tv.push(sign);
+                    rhs.push(bound);
+                }
+            }
+            let a = CscMatrix::new_from_triplets(rhs.len(), n, ti, tj, tv);
+            let (mut ui, mut uj, mut uv) = (vec![], vec![], vec![]);
+            for j in 0..n {
+                for i in 0..=j {
+                    ui.push(i);
+                    uj.push(j);
+                    uv.push(p[i * n + j]);
+                }
+            }
+            let pu = CscMatrix::new_from_triplets(n, n, ui, uj, uv);
+            let settings = DefaultSettingsBuilder::default()
+                .verbose(false)
+                .build()
+                .expect("settings");
+            let cones = [NonnegativeConeT(rhs.len())];
+            let mut solver =
+                DefaultSolver::new(&pu, &q, &a, &rhs, &cones, settings).expect("Clarabel setup");
+            solver.solve();
+            let reference = objective(&solver.solution.x);
+            let found = objective(&dense.x);
+            assert!(
+                (found - reference).abs() <= 1e-6 * (1.0 + reference.abs()),
+                "case {case} (n {n}, m {m}): {found} vs Clarabel {reference}"
+            );
+            // Feasible, and stationary: P x + q + Gᵀz + (bound multipliers) = 0 where the
+            // bound multipliers may only push from active bounds.
+            for i in 0..m {
+                let gx = dot(&g[i * n..(i + 1) * n], &dense.x);
+                assert!(
+                    gx <= h[i] + 1e-7,
+                    "case {case}: row {i} violated by {}",
+                    gx - h[i]
+                );
+                assert!(dense.row_multipliers[i] >= 0.0);
+            }
+            for j in 0..n {
+                assert!(dense.x[j] >= lower[j] - 1e-7 && dense.x[j] <= upper[j] + 1e-7);
+                let residual: f64 = (0..n).map(|k| p[j * n + k] * dense.x[k]).sum::<f64>()
+                    + q[j]
+                    + (0..m)
+                        .map(|i| g[i * n + j] * dense.row_multipliers[i])
+                        .sum::<f64>();
+                let at_lower = dense.x[j] - lower[j] < 1e-6;
+                let at_upper = upper[j] - dense.x[j] < 1e-6;
+                // A bound multiplier closes a positive residual at the lower bound and a
+                // negative one at the upper.
+                let closed = residual.abs() < 1e-5
+                    || (at_lower && residual > 0.0)
+                    || (at_upper && residual < 0.0);
+                assert!(
+                    closed,
+                    "case {case}: variable {j} stationarity residual {residual}"
+                );
+            }
+        }
+    }
 }
