@@ -568,6 +568,24 @@ struct Region<'a> {
     qp_solver: QpSolver,
 }
 
+impl Region<'_> {
+    /// Bounds `(lower, upper)` of step component `j`: the trust region within the variable's
+    /// bounds (0 is always inside: the iterate satisfies its bounds).
+    fn step_bounds(&self, j: usize) -> (f64, f64) {
+        let r = self.radius * self.scaling[j];
+        let upper = (self.hi[j] - self.x[j]).min(r).max(0.0);
+        let lower = (self.lo[j] - self.x[j]).max(-r).min(0.0);
+        (lower, upper)
+    }
+
+    /// Right-hand side of the linear row `a (x + d) ≤ b` as a row on the step: `a d ≤ b − a x`
+    /// (at least 0: the iterate satisfies its linear rows).
+    fn linear_step_rhs(&self, a: &[(usize, f64)], rhs: f64) -> f64 {
+        let ax: f64 = a.iter().map(|&(j, v)| v * self.x[j]).sum();
+        (rhs - ax).max(0.0)
+    }
+}
+
 /// Solves the trust-region QP subproblem by constraint generation: a QP over the rows likely to
 /// be active (and the `seed` rows), re-solved with any row the step violates, until none is.
 /// Interior-point cost grows with the rows, and at most a few dozen of the hundreds of sampled
@@ -645,11 +663,7 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
         nlp,
         x,
         hessian,
-        radius,
-        scaling,
         penalty,
-        lo,
-        hi,
         ..
     } = *region;
     let n = x.len();
@@ -671,16 +685,10 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
         for &(j, v) in a {
             row[j] += v;
         }
-        let ax: f64 = a.iter().map(|&(j, v)| v * x[j]).sum();
-        h.push((rhs - ax).max(0.0));
+        h.push(region.linear_step_rhs(a, *rhs));
     }
-    let mut lower = Vec::with_capacity(width);
-    let mut upper = Vec::with_capacity(width);
-    for j in 0..n {
-        let r = radius * scaling[j];
-        upper.push((hi[j] - x[j]).min(r).max(0.0));
-        lower.push((lo[j] - x[j]).max(-r).min(0.0));
-    }
+    let (mut lower, mut upper): (Vec<f64>, Vec<f64>) =
+        (0..n).map(|j| region.step_bounds(j)).unzip();
     lower.push(0.0);
     upper.push(f64::INFINITY);
     let mut p = vec![0.0; width * width];
@@ -725,11 +733,7 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
         nlp,
         x,
         hessian,
-        radius,
-        scaling,
         penalty,
-        lo,
-        hi,
         ..
     } = *region;
     let n = x.len();
@@ -757,17 +761,12 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
         push_row(&mut entries, -rows.values[i]);
     }
     let nonlinear_count = kept.len();
-    // Linear rows: a (x + d) ≤ b  →  a d ≤ b − a x.
     for (a, rhs) in nlp.linear_rows() {
-        let ax: f64 = a.iter().map(|&(j, v)| v * x[j]).sum();
         let mut entries = a.iter().copied();
-        push_row(&mut entries, (rhs - ax).max(0.0));
+        push_row(&mut entries, region.linear_step_rhs(a, *rhs));
     }
-    // Bounds with the trust region.
     for j in 0..n {
-        let r = radius * scaling[j];
-        let upper = (hi[j] - x[j]).min(r).max(0.0);
-        let lower = (lo[j] - x[j]).max(-r).min(0.0);
+        let (lower, upper) = region.step_bounds(j);
         push_row(&mut std::iter::once((j, 1.0)), upper);
         push_row(&mut std::iter::once((j, -1.0)), -lower);
     }
