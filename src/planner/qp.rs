@@ -362,7 +362,7 @@ fn shift_positive(v: &mut [f64]) {
     }
 }
 
-/// Largest `α ≤ 1/0.99`-ish in (0, ∞) with `v + α dv ≥ 0` (capped at a large value).
+/// Largest `α > 0` with `v + α dv ≥ 0`; 1e10 when no entry of `dv` is negative.
 fn step_to_boundary(v: &[f64], dv: &[f64]) -> f64 {
     v.iter()
         .zip(dv)
