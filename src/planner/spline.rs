@@ -2,7 +2,11 @@
 //!
 //! Both the path `P(λ)` and the motion profile `λ(s)` are clamped quintic B-splines. Local support
 //! means that only `degree + 1` control points act on any parameter value; [`BSplineBasis::eval`]
-//! returns exactly those, with all their derivatives, in O(degree²) (Piegl & Tiller, algorithm A2.3).
+//! returns exactly those, with all their derivatives, in O(degree²). The basis is built once by
+//! Piegl & Tiller's algorithm A2.3 at the start of each knot span, as the Taylor coefficients of
+//! that span's polynomials (exact: the fifth derivative is the last non-zero one); `eval` then
+//! only runs Horner's rule, about a third of the recursion's work, and the planner evaluates
+//! bases at every sample of every iterate.
 
 /// Degree of every spline in the planner (quintic: continuous snap, so continuous β̈ and γ̈).
 pub const DEGREE: usize = 5;
@@ -17,7 +21,13 @@ pub const MAX_DERIV: usize = 5;
 pub struct BSplineBasis {
     control_count: usize,
     knots: Vec<f64>,
+    /// Per knot span, `taylor[span][k][l][j]`: the coefficient of `tˡ` in the k-th derivative of
+    /// the basis function of control point `first + j`, `t = u − knots[DEGREE + span]`.
+    taylor: Vec<SpanPolynomials>,
 }
+
+/// Coefficients `[k][l][j]` of the derivatives of the basis polynomials on one span.
+type SpanPolynomials = [[[f64; SUPPORT]; SUPPORT]; MAX_DERIV + 1];
 
 /// The non-zero basis functions at one parameter value.
 #[derive(Debug, Clone, Copy)]
@@ -43,10 +53,33 @@ impl BSplineBasis {
         knots.extend(std::iter::repeat_n(0.0, SUPPORT));
         knots.extend((1..=interior).map(|i| i as f64 / segments as f64));
         knots.extend(std::iter::repeat_n(1.0, SUPPORT));
-        Some(Self {
+        let mut basis = Self {
             control_count,
             knots,
-        })
+            taylor: Vec::new(),
+        };
+        basis.taylor = (0..segments)
+            .map(|segment| {
+                let span = DEGREE + segment;
+                // Right derivatives at the span's start: the span's own polynomials.
+                let start = basis.eval_recursive(span, basis.knots[span]);
+                let mut poly = [[[0.0; SUPPORT]; SUPPORT]; MAX_DERIV + 1];
+                for (k, derivative) in poly.iter_mut().enumerate() {
+                    // d^k/du^k Σ_l c_l t^l / l! has the coefficient c_{l+k} / l! for t^l.
+                    let mut factorial = 1.0;
+                    for l in 0..=(MAX_DERIV - k) {
+                        if l > 0 {
+                            factorial *= l as f64;
+                        }
+                        for j in 0..SUPPORT {
+                            derivative[l][j] = start.d[l + k][j] / factorial;
+                        }
+                    }
+                }
+                poly
+            })
+            .collect();
+        Some(basis)
     }
 
     /// Number of control points.
@@ -98,6 +131,26 @@ impl BSplineBasis {
     pub fn eval(&self, u: f64) -> BasisValues {
         let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
         let span = self.span(u);
+        let t = u - self.knots[span];
+        let poly = &self.taylor[span - DEGREE];
+        let mut d = [[0.0_f64; SUPPORT]; MAX_DERIV + 1];
+        for (k, (out, coefficients)) in d.iter_mut().zip(poly).enumerate() {
+            // Horner over the powers of t, for all six functions at once.
+            *out = coefficients[MAX_DERIV - k];
+            for l in (0..MAX_DERIV - k).rev() {
+                for (o, c) in out.iter_mut().zip(&coefficients[l]) {
+                    *o = *o * t + c;
+                }
+            }
+        }
+        BasisValues {
+            first: span - DEGREE,
+            d,
+        }
+    }
+
+    /// Piegl & Tiller's algorithm A2.3 at `u` in knot span `span`.
+    fn eval_recursive(&self, span: usize, u: f64) -> BasisValues {
         let p = DEGREE;
         let knots = &self.knots;
         // ndu[j][r]: basis functions (upper triangle incl. diagonal) and knot differences (lower).
@@ -227,6 +280,30 @@ mod tests {
                 let fast = basis.eval(u).combine(0, &control);
                 let slow = spline_value(&basis, &control, u);
                 assert!((fast - slow).abs() < 1e-12, "n={n} u={u}: {fast} vs {slow}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_derivative_matches_the_recursion() {
+        for n in [6, 9, 16, 40] {
+            let basis = BSplineBasis::new(n).unwrap();
+            for k in 0..=397 {
+                let u = k as f64 / 397.0;
+                let fast = basis.eval(u);
+                let slow = basis.eval_recursive(basis.span(u), u);
+                assert_eq!(fast.first, slow.first);
+                for order in 0..=MAX_DERIV {
+                    // Derivatives grow with the number of spans to the power of their order.
+                    let scale = (n as f64).powi(order as i32);
+                    for j in 0..SUPPORT {
+                        let (a, b) = (fast.d[order][j], slow.d[order][j]);
+                        assert!(
+                            (a - b).abs() <= 1e-12 * scale,
+                            "n={n} u={u} order {order} j {j}: {a} vs {b}"
+                        );
+                    }
+                }
             }
         }
     }
