@@ -67,12 +67,14 @@ impl BSplineBasis {
                 for (k, derivative) in poly.iter_mut().enumerate() {
                     // d^k/du^k Σ_l c_l t^l / l! has the coefficient c_{l+k} / l! for t^l.
                     let mut factorial = 1.0;
-                    for l in 0..=(MAX_DERIV - k) {
+                    for (l, (coefficients, source)) in
+                        derivative.iter_mut().zip(&start.d[k..]).enumerate()
+                    {
                         if l > 0 {
                             factorial *= l as f64;
                         }
-                        for j in 0..SUPPORT {
-                            derivative[l][j] = start.d[l + k][j] / factorial;
+                        for (c, d) in coefficients.iter_mut().zip(source) {
+                            *c = d / factorial;
                         }
                     }
                 }
