@@ -113,6 +113,7 @@ impl Scaled {
     }
 
     /// `G x` over rows and bounds.
+    #[inline(always)]
     fn mul(&self, x: &[f64], out: &mut [f64]) {
         let n = self.n;
         let rows = &mut out[..self.m];
@@ -128,6 +129,7 @@ impl Scaled {
     }
 
     /// `out = Gᵀ v` over rows and bounds.
+    #[inline(always)]
     fn mul_transposed(&self, v: &[f64], out: &mut [f64]) {
         let n = self.n;
         out.iter_mut().for_each(|o| *o = 0.0);
@@ -143,6 +145,7 @@ impl Scaled {
 }
 
 /// `aᵀb` with four partial sums, so that it vectorises.
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut partial = [0.0; 4];
     let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -161,6 +164,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `y += α x`.
+#[inline(always)]
 fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (o, v) in y.iter_mut().zip(x) {
         *o += alpha * v;
@@ -169,6 +173,27 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
 
 /// Solves the QP (see the module documentation).
 pub fn solve(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { solve_avx2(qp, settings) };
+    }
+    solve_portable(qp, settings)
+}
+
+/// [`solve_portable`] compiled for AVX2: its vector loops (the products with the row matrix,
+/// the triangular solves) run four lanes wide instead of two. Without FMA contraction (Rust
+/// never contracts on its own) the arithmetic, and so every result, is the same bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn solve_avx2(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError> {
+    solve_portable(qp, settings)
+}
+
+/// The solver itself; every helper it calls is inlined, so that [`solve_avx2`] compiles all of
+/// it for AVX2.
+#[inline(always)]
+fn solve_portable(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError> {
     let n = qp.linear.len();
     let m = qp.rhs.len();
     if n == 0
@@ -354,6 +379,7 @@ pub fn solve(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError> {
 
 /// Shifts `v` by a constant so that its smallest entry is at least 1 when it is not already
 /// positive (CVXOPT's initialisation).
+#[inline(always)]
 fn shift_positive(v: &mut [f64]) {
     let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
     let most_negative = v.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(-b));
@@ -363,6 +389,7 @@ fn shift_positive(v: &mut [f64]) {
 }
 
 /// Largest `α > 0` with `v + α dv ≥ 0`; 1e10 when no entry of `dv` is negative.
+#[inline(always)]
 fn step_to_boundary(v: &[f64], dv: &[f64]) -> f64 {
     v.iter()
         .zip(dv)
@@ -377,6 +404,7 @@ fn step_to_boundary(v: &[f64], dv: &[f64]) -> f64 {
 /// ```
 /// through the normal equations `(P + GᵀWG) dx = −r_x − GᵀW r_z + Gᵀ(r_c/s)`, `W = Z S⁻¹`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn newton(
     normal: &Normal,
     problem: &Scaled,
@@ -427,6 +455,7 @@ impl Normal {
         }
     }
 
+    #[inline(always)]
     fn factor(&mut self, p: &DMatrix<f64>, problem: &Scaled, w: &[f64]) -> Result<(), QpError> {
         let (n, m) = (problem.n, problem.m);
         for ((out, row), wi) in self
@@ -487,6 +516,7 @@ impl Normal {
     }
 
     /// Solves `(normal matrix) x = rhs`.
+    #[inline(always)]
     fn solve(&self, problem: &Scaled, rhs: &[f64]) -> Vec<f64> {
         let n = self.n;
         let l = &self.lower;
@@ -509,6 +539,7 @@ impl Normal {
 
 /// Cholesky–Banachiewicz factorisation of the symmetric `a + shift·I` (row-major `n × n`) into
 /// `lower`; false when a pivot is not positive.
+#[inline(always)]
 fn cholesky(a: &[f64], shift: f64, n: usize, lower: &mut [f64]) -> bool {
     for i in 0..n {
         for j in 0..=i {
@@ -608,10 +639,32 @@ mod tests {
     /// Random QPs of the SQP's shape (a positive semi-definite, often singular P; dense rows
     /// with x = 0 feasible; finite boxes, some variables fixed) against Clarabel: the same
     /// optimal objective, a feasible point, and multipliers that satisfy stationarity.
-    #[test]
-    fn random_qps_match_clarabel() {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+    /// Random QPs of the SQP's shape: singular P, dense rows, some variables fixed.
+    struct RandomQp {
+        n: usize,
+        m: usize,
+        p: Vec<f64>,
+        q: Vec<f64>,
+        g: Vec<f64>,
+        h: Vec<f64>,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+    }
+
+    impl RandomQp {
+        fn qp(&self) -> Qp<'_> {
+            Qp {
+                hessian: &self.p,
+                linear: &self.q,
+                rows: &self.g,
+                rhs: &self.h,
+                lower: &self.lower,
+                upper: &self.upper,
+            }
+        }
+    }
+
+    fn random_qps(count: usize) -> Vec<RandomQp> {
         let mut seed = 0x2545_f491_4f6c_dd1d_u64;
         let mut uniform = move || {
             seed ^= seed << 13;
@@ -619,40 +672,78 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        for case in 0..40 {
-            let n = 3 + case % 9;
-            let m = 2 + (case * 7) % 25;
-            // P = BᵀB with B of rank at most n − 1 (singular, like the slack's direction).
-            let rank = n - 1;
-            let b: Vec<f64> = (0..rank * n).map(|_| uniform()).collect();
-            let mut p = vec![0.0; n * n];
-            for i in 0..n {
-                for j in 0..n {
-                    p[i * n + j] = (0..rank).map(|k| b[k * n + i] * b[k * n + j]).sum();
+        (0..count)
+            .map(|case| {
+                let n = 3 + case % 9;
+                let m = 2 + (case * 7) % 25;
+                // P = BᵀB with B of rank at most n − 1 (singular, like the slack's direction).
+                let rank = n - 1;
+                let b: Vec<f64> = (0..rank * n).map(|_| uniform()).collect();
+                let mut p = vec![0.0; n * n];
+                for i in 0..n {
+                    for j in 0..n {
+                        p[i * n + j] = (0..rank).map(|k| b[k * n + i] * b[k * n + j]).sum();
+                    }
                 }
-            }
-            let q: Vec<f64> = (0..n).map(|_| 3.0 * uniform()).collect();
-            let g: Vec<f64> = (0..m * n).map(|_| uniform()).collect();
-            let h: Vec<f64> = (0..m).map(|_| uniform().abs()).collect();
-            let mut lower: Vec<f64> = (0..n).map(|_| -0.1 - uniform().abs()).collect();
-            let mut upper: Vec<f64> = (0..n).map(|_| 0.1 + uniform().abs()).collect();
-            if case % 5 == 0 {
-                (lower[0], upper[0]) = (0.0, 0.0);
-            }
-            let qp = Qp {
-                hessian: &p,
-                linear: &q,
-                rows: &g,
-                rhs: &h,
-                lower: &lower,
-                upper: &upper,
-            };
+                let q: Vec<f64> = (0..n).map(|_| 3.0 * uniform()).collect();
+                let g: Vec<f64> = (0..m * n).map(|_| uniform()).collect();
+                let h: Vec<f64> = (0..m).map(|_| uniform().abs()).collect();
+                let mut lower: Vec<f64> = (0..n).map(|_| -0.1 - uniform().abs()).collect();
+                let mut upper: Vec<f64> = (0..n).map(|_| 0.1 + uniform().abs()).collect();
+                if case % 5 == 0 {
+                    (lower[0], upper[0]) = (0.0, 0.0);
+                }
+                RandomQp {
+                    n,
+                    m,
+                    p,
+                    q,
+                    g,
+                    h,
+                    lower,
+                    upper,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_vector_build_gives_the_same_bits() {
+        // `solve` runs the AVX2 build where the CPU has it; both builds must agree exactly.
+        for random in random_qps(40) {
+            let qp = random.qp();
+            let settings = QpSettings::default();
+            let (a, b) = (solve(&qp, &settings), solve_portable(&qp, &settings));
+            let (a, b) = (a.expect("solve"), b.expect("portable solve"));
+            assert_eq!(a.iterations, b.iterations);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.x), bits(&b.x));
+            assert_eq!(bits(&a.row_multipliers), bits(&b.row_multipliers));
+        }
+    }
+
+    #[test]
+    fn random_qps_match_clarabel() {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
+        for (case, random) in random_qps(40).iter().enumerate() {
+            let RandomQp {
+                n,
+                m,
+                ref p,
+                ref q,
+                ref g,
+                ref h,
+                ref lower,
+                ref upper,
+            } = *random;
+            let qp = random.qp();
             let dense = solve(&qp, &QpSettings::default()).expect("dense solve");
             let objective = |x: &[f64]| {
                 let px: Vec<f64> = (0..n)
                     .map(|i| (0..n).map(|j| p[i * n + j] * x[j]).sum())
                     .collect();
-                0.5 * dot(x, &px) + dot(&q, x)
+                0.5 * dot(x, &px) + dot(q, x)
             };
             // Clarabel on the same problem, bounds as rows.
             let (mut ti, mut tj, mut tv, mut rhs) = (vec![], vec![], vec![], h.clone());
@@ -687,7 +778,7 @@ mod tests {
                 .expect("settings");
             let cones = [NonnegativeConeT(rhs.len())];
             let mut solver =
-                DefaultSolver::new(&pu, &q, &a, &rhs, &cones, settings).expect("Clarabel setup");
+                DefaultSolver::new(&pu, q, &a, &rhs, &cones, settings).expect("Clarabel setup");
             solver.solve();
             let reference = objective(&solver.solution.x);
             let found = objective(&dense.x);
