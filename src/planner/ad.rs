@@ -36,21 +36,25 @@ pub trait Scalar:
     fn chain(value: f64, inputs: &[Self], partials: &[f64]) -> Self;
 
     /// Square root.
+    #[inline(always)]
     fn sqrt(self) -> Self {
         let r = self.value().sqrt();
         self.map(r, 0.5 / r)
     }
     /// Sine.
+    #[inline(always)]
     fn sin(self) -> Self {
         let v = self.value();
         self.map(v.sin(), v.cos())
     }
     /// Cosine.
+    #[inline(always)]
     fn cos(self) -> Self {
         let v = self.value();
         self.map(v.cos(), -v.sin())
     }
     /// Arc sine.
+    #[inline(always)]
     fn asin(self) -> Self {
         let v = self.value();
         self.map(v.asin(), 1.0 / (1.0 - v * v).sqrt())
@@ -58,27 +62,35 @@ pub trait Scalar:
 }
 
 impl Scalar for f64 {
+    #[inline(always)]
     fn cst(value: f64) -> Self {
         value
     }
+    #[inline(always)]
     fn value(&self) -> f64 {
         *self
     }
+    #[inline(always)]
     fn map(self, f: f64, _df: f64) -> Self {
         f
     }
+    #[inline(always)]
     fn chain(value: f64, _inputs: &[Self], _partials: &[f64]) -> Self {
         value
     }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
     }
+    #[inline(always)]
     fn sin(self) -> Self {
         f64::sin(self)
     }
+    #[inline(always)]
     fn cos(self) -> Self {
         f64::cos(self)
     }
+    #[inline(always)]
     fn asin(self) -> Self {
         f64::asin(self)
     }
@@ -95,6 +107,7 @@ pub struct Dual<const N: usize> {
 
 impl<const N: usize> Dual<N> {
     /// The independent variable number `slot` with the given value.
+    #[inline(always)]
     pub fn variable(value: f64, slot: usize) -> Self {
         let mut d = [0.0; N];
         d[slot] = 1.0;
@@ -103,20 +116,24 @@ impl<const N: usize> Dual<N> {
 }
 
 impl<const N: usize> Scalar for Dual<N> {
+    #[inline(always)]
     fn cst(value: f64) -> Self {
         Self {
             v: value,
             d: [0.0; N],
         }
     }
+    #[inline(always)]
     fn value(&self) -> f64 {
         self.v
     }
+    #[inline(always)]
     fn map(self, f: f64, df: f64) -> Self {
         let mut d = self.d;
         d.iter_mut().for_each(|x| *x *= df);
         Self { v: f, d }
     }
+    #[inline(always)]
     fn chain(value: f64, inputs: &[Self], partials: &[f64]) -> Self {
         let mut d = [0.0; N];
         for (input, &p) in inputs.iter().zip(partials) {
@@ -130,6 +147,7 @@ impl<const N: usize> Scalar for Dual<N> {
 
 impl<const N: usize> Add for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn add(mut self, o: Self) -> Self {
         self.v += o.v;
         self.d.iter_mut().zip(&o.d).for_each(|(a, b)| *a += b);
@@ -138,6 +156,7 @@ impl<const N: usize> Add for Dual<N> {
 }
 impl<const N: usize> Sub for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn sub(mut self, o: Self) -> Self {
         self.v -= o.v;
         self.d.iter_mut().zip(&o.d).for_each(|(a, b)| *a -= b);
@@ -146,7 +165,7 @@ impl<const N: usize> Sub for Dual<N> {
 }
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(mut self, o: Self) -> Self {
         for k in 0..N {
             self.d[k] = self.d[k] * o.v + self.v * o.d[k];
@@ -157,7 +176,7 @@ impl<const N: usize> Mul for Dual<N> {
 }
 impl<const N: usize> Div for Dual<N> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn div(mut self, o: Self) -> Self {
         let q = self.v / o.v;
         let inv = 1.0 / o.v;
@@ -170,12 +189,14 @@ impl<const N: usize> Div for Dual<N> {
 }
 impl<const N: usize> Neg for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn neg(self) -> Self {
         self * -1.0
     }
 }
 impl<const N: usize> Add<f64> for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn add(mut self, o: f64) -> Self {
         self.v += o;
         self
@@ -183,6 +204,7 @@ impl<const N: usize> Add<f64> for Dual<N> {
 }
 impl<const N: usize> Sub<f64> for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn sub(mut self, o: f64) -> Self {
         self.v -= o;
         self
@@ -190,6 +212,7 @@ impl<const N: usize> Sub<f64> for Dual<N> {
 }
 impl<const N: usize> Mul<f64> for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn mul(mut self, o: f64) -> Self {
         self.v *= o;
         self.d.iter_mut().for_each(|a| *a *= o);
@@ -198,6 +221,7 @@ impl<const N: usize> Mul<f64> for Dual<N> {
 }
 impl<const N: usize> Div<f64> for Dual<N> {
     type Output = Self;
+    #[inline(always)]
     fn div(self, o: f64) -> Self {
         self * (1.0 / o)
     }
@@ -216,11 +240,13 @@ pub struct Jet2<S> {
 
 impl<S: Scalar> Jet2<S> {
     /// A jet from its three coefficients.
+    #[inline(always)]
     pub fn new(v: S, d1: S, d2: S) -> Self {
         Self { v, d1, d2 }
     }
 
     /// A time-constant jet.
+    #[inline(always)]
     pub fn constant(v: S) -> Self {
         let zero = S::cst(0.0);
         Self {
@@ -231,6 +257,7 @@ impl<S: Scalar> Jet2<S> {
     }
 
     /// `f(self)` from `f`, `f'` and `f''` evaluated at the value (chain rule to second order).
+    #[inline(always)]
     fn compose(self, f: S, df: S, ddf: S) -> Self {
         Self {
             v: f,
@@ -240,18 +267,21 @@ impl<S: Scalar> Jet2<S> {
     }
 
     /// Sine.
+    #[inline(always)]
     pub fn sin(self) -> Self {
         let (s, c) = (self.v.sin(), self.v.cos());
         self.compose(s, c, -s)
     }
 
     /// Cosine.
+    #[inline(always)]
     pub fn cos(self) -> Self {
         let (s, c) = (self.v.sin(), self.v.cos());
         self.compose(c, -s, -c)
     }
 
     /// Square root (of a positive quantity).
+    #[inline(always)]
     pub fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         let dr = S::cst(0.5) / r;
@@ -260,6 +290,7 @@ impl<S: Scalar> Jet2<S> {
     }
 
     /// Arc sine (of a quantity in (-1, 1)).
+    #[inline(always)]
     pub fn asin(self) -> Self {
         let one_minus = S::cst(1.0) - self.v * self.v;
         let df = S::cst(1.0) / one_minus.sqrt();
@@ -268,6 +299,7 @@ impl<S: Scalar> Jet2<S> {
     }
 
     /// `atan2(y, x)` with its time derivatives, valid wherever `(x, y) ≠ 0`.
+    #[inline(always)]
     pub fn atan2(y: Self, x: Self) -> Self {
         let angle = S::chain(
             y.v.value().atan2(x.v.value()),
@@ -284,6 +316,7 @@ impl<S: Scalar> Jet2<S> {
     }
 }
 
+#[inline(always)]
 fn atan2_partials(y: f64, x: f64) -> [f64; 2] {
     let r2 = x * x + y * y;
     [x / r2, -y / r2]
@@ -291,18 +324,21 @@ fn atan2_partials(y: f64, x: f64) -> [f64; 2] {
 
 impl<S: Scalar> Add for Jet2<S> {
     type Output = Self;
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         Self::new(self.v + o.v, self.d1 + o.d1, self.d2 + o.d2)
     }
 }
 impl<S: Scalar> Sub for Jet2<S> {
     type Output = Self;
+    #[inline(always)]
     fn sub(self, o: Self) -> Self {
         Self::new(self.v - o.v, self.d1 - o.d1, self.d2 - o.d2)
     }
 }
 impl<S: Scalar> Mul for Jet2<S> {
     type Output = Self;
+    #[inline(always)]
     fn mul(self, o: Self) -> Self {
         Self::new(
             self.v * o.v,
@@ -313,6 +349,7 @@ impl<S: Scalar> Mul for Jet2<S> {
 }
 impl<S: Scalar> Div for Jet2<S> {
     type Output = Self;
+    #[inline(always)]
     fn div(self, o: Self) -> Self {
         let q = self.v / o.v;
         let d1 = (self.d1 - q * o.d1) / o.v;
@@ -322,6 +359,7 @@ impl<S: Scalar> Div for Jet2<S> {
 }
 impl<S: Scalar> Add<f64> for Jet2<S> {
     type Output = Self;
+    #[inline(always)]
     fn add(self, o: f64) -> Self {
         Self::new(self.v + o, self.d1, self.d2)
     }

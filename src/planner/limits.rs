@@ -80,6 +80,7 @@ pub fn dynamic_row_kind(vehicle: &Vehicle, row: usize) -> LimitKind {
 }
 
 /// The dynamic rows at one sample: normalised so that 0 is the limit and 1 is the limit's size.
+#[inline(always)]
 pub fn dynamic_rows<S: Scalar>(vehicle: &Vehicle, jets: &FlatJets<S>) -> [S; DYNAMIC_ROWS] {
     let state = vehicle.rotor_state(jets.accel_jets(), jets.yaw_jet());
     let w2_max = vehicle.rotor_speed_sq_max();

@@ -234,6 +234,7 @@ impl Vehicle {
     /// Pitch, roll, equivalent inputs and squared rotor speeds from the flat outputs.
     ///
     /// `accel_jets[c]` holds (acceleration, jerk, snap) of world axis c; `yaw` holds (α, α̇, α̈).
+    #[inline(always)]
     pub fn rotor_state<S: Scalar>(&self, accel_jets: [Jet2<S>; 3], yaw: Jet2<S>) -> RotorState<S> {
         let [ax, ay, az] = accel_jets;
         let (ca, sa) = (yaw.cos(), yaw.sin());

@@ -21,6 +21,7 @@ const JET_INPUTS: usize = 15;
 type JetDual = Dual<JET_INPUTS>;
 
 /// The entries of `jets` that the rows read, in the order of [`jets_from_inputs`].
+#[inline(always)]
 fn jet_inputs<S: Scalar>(jets: &FlatJets<S>) -> [S; JET_INPUTS] {
     std::array::from_fn(|k| match k {
         0..=2 => jets.position[k][0],
@@ -30,6 +31,7 @@ fn jet_inputs<S: Scalar>(jets: &FlatJets<S>) -> [S; JET_INPUTS] {
 }
 
 /// Jets whose read entries are `make(k, inputs[k])` (velocity, which no row reads, is zero).
+#[inline(always)]
 fn jets_from_inputs<S: Scalar>(
     inputs: &[f64; JET_INPUTS],
     make: impl Fn(usize, f64) -> S,
@@ -314,6 +316,7 @@ impl<'a> SegmentNlp<'a> {
 
     /// The rows of one sample as dual numbers over its local slots, and the variable behind each
     /// slot.
+    #[inline(always)]
     fn sample_duals(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], Vec<D>) {
         let (slot_var, jets) = self.sample_jets(segment, s);
         (slot_var, self.jet_rows(&jets))
@@ -321,6 +324,7 @@ impl<'a> SegmentNlp<'a> {
 
     /// The flat outputs' time derivatives at one sample as dual numbers over its local slots,
     /// and the variable behind each slot.
+    #[inline(always)]
     fn sample_jets(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], FlatJets<D>) {
         let l = &self.layout;
         let mut slot_var = [None; SLOTS];
@@ -384,6 +388,7 @@ impl<'a> SegmentNlp<'a> {
     }
 
     /// The rows of one sample from its flat outputs' time derivatives.
+    #[inline(always)]
     fn jet_rows<S: Scalar>(&self, jets: &FlatJets<S>) -> Vec<S> {
         let mut rows = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
         rows.extend(dynamic_rows(&self.problem.vehicle, jets));
@@ -405,6 +410,7 @@ impl<'a> SegmentNlp<'a> {
     /// Gradient and Hessian of `Σ m·row` (weights `(row within the sample, m)`) with respect to
     /// the jet entries the rows read ([`JET_INPUTS`]), at `jets`: exact gradients by dual
     /// numbers, the Hessian by forward differences of them.
+    #[inline(always)]
     fn jet_space_hessian(
         &self,
         jets: &[f64; JET_INPUTS],
@@ -459,6 +465,7 @@ impl<'a> SegmentNlp<'a> {
     }
 
     /// Rows of one sample, appended to `rows` (gradients in scaled variables).
+    #[inline(always)]
     fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
         let scale = &self.layout.scale;
         let (slot_var, duals) = self.sample_duals(segment, s);
@@ -480,6 +487,7 @@ impl<'a> SegmentNlp<'a> {
     }
 
     /// Sets scaled variable `v` of `segment` to `value`.
+    #[inline(always)]
     fn set_variable(&self, segment: &mut Segment, v: usize, value: f64) {
         let l = &self.layout;
         let physical = value * l.scale[v];
@@ -500,26 +508,46 @@ impl<'a> SegmentNlp<'a> {
     }
 }
 
-impl Nlp for SegmentNlp<'_> {
-    fn dimension(&self) -> usize {
-        self.layout.scale.len()
+impl SegmentNlp<'_> {
+    /// [`Nlp::rows`] compiled for AVX2: the dual numbers' 32-wide loops run four lanes wide.
+    /// Rust never fuses a multiply and an add on its own, so the results are the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rows_avx2(&self, x: &[f64]) -> Rows {
+        self.rows_portable(x)
     }
-    fn objective(&self) -> &[f64] {
-        &self.objective
+
+    /// The rows; everything on the way to them is inlined, so that [`Self::rows_avx2`]
+    /// compiles all of it for AVX2.
+    #[inline(always)]
+    fn rows_portable(&self, x: &[f64]) -> Rows {
+        let segment = self.unpack(x);
+        let per_sample = self.rows_per_sample();
+        let mut rows = Rows::with_capacity(self.grid.len() * per_sample, self.grid.len() * 300);
+        for &s in &self.grid {
+            self.sample_rows(&segment, s, &mut rows);
+        }
+        rows
     }
-    fn bounds(&self) -> (&[f64], &[f64]) {
-        (&self.lo, &self.hi)
+
+    /// [`Nlp::lagrangian_hessian`] compiled for AVX2 (see [`Self::rows_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn lagrangian_hessian_avx2(
+        &self,
+        x: &[f64],
+        multipliers: &[(usize, f64)],
+    ) -> Option<Vec<f64>> {
+        self.lagrangian_hessian_portable(x, multipliers)
     }
-    fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
-        &self.linear
-    }
-    /// Per active sample, the chain rule through the flat outputs' jets q: with
-    /// L = Σ m·row(q(x)), ∇²L = Jᵀ (∇²_q L) J + Σ_k (∂L/∂q_k) ∇²q_k, J = ∂q/∂x. The jets are
-    /// linear in the path's control points for a fixed motion and duration, so the second term
-    /// has no path-path block and needs differences in the motion and duration slots only (7 of
-    /// 31); the first needs the rows' Hessian in 15 jet entries. Both come from forward
-    /// differences of exact (dual-number) gradients.
-    fn lagrangian_hessian(&self, x: &[f64], multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
+
+    /// The Lagrangian Hessian (see [`Nlp::lagrangian_hessian`]), inlined for the AVX2 build.
+    #[inline(always)]
+    fn lagrangian_hessian_portable(
+        &self,
+        x: &[f64],
+        multipliers: &[(usize, f64)],
+    ) -> Option<Vec<f64>> {
         let n = self.dimension();
         let per_sample = self.rows_per_sample();
         let scale = &self.layout.scale;
@@ -613,16 +641,45 @@ impl Nlp for SegmentNlp<'_> {
         // Symmetric by construction; the SQP makes it positive semi-definite.
         Some(hessian)
     }
+}
+
+impl Nlp for SegmentNlp<'_> {
+    fn dimension(&self) -> usize {
+        self.layout.scale.len()
+    }
+    fn objective(&self) -> &[f64] {
+        &self.objective
+    }
+    fn bounds(&self) -> (&[f64], &[f64]) {
+        (&self.lo, &self.hi)
+    }
+    fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
+        &self.linear
+    }
+    /// Per active sample, the chain rule through the flat outputs' jets q: with
+    /// L = Σ m·row(q(x)), ∇²L = Jᵀ (∇²_q L) J + Σ_k (∂L/∂q_k) ∇²q_k, J = ∂q/∂x. The jets are
+    /// linear in the path's control points for a fixed motion and duration, so the second term
+    /// has no path-path block and needs differences in the motion and duration slots only (7 of
+    /// 31); the first needs the rows' Hessian in 15 jet entries. Both come from forward
+    /// differences of exact (dual-number) gradients.
+    fn lagrangian_hessian(&self, x: &[f64], multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.lagrangian_hessian_avx2(x, multipliers) };
+        }
+        self.lagrangian_hessian_portable(x, multipliers)
+    }
 
     fn rows(&self, x: &[f64]) -> Rows {
-        let segment = self.unpack(x);
-        let per_sample = self.rows_per_sample();
-        let mut rows = Rows::with_capacity(self.grid.len() * per_sample, self.grid.len() * 300);
-        for &s in &self.grid {
-            self.sample_rows(&segment, s, &mut rows);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.rows_avx2(x) };
         }
-        rows
+        self.rows_portable(x)
     }
+
     fn row_values(&self, x: &[f64]) -> Vec<f64> {
         let segment = self.unpack(x);
         let mut values = Vec::with_capacity(self.grid.len() * self.rows_per_sample());
@@ -713,6 +770,34 @@ mod tests {
     }
 
     /// The values-only rows the SQP judges trial points by are the rows' values, margin included.
+    #[test]
+    fn the_vector_build_gives_the_same_bits() {
+        // `rows` and `lagrangian_hessian` run their AVX2 builds where the CPU has AVX2.
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let start = curved_start(spec);
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
+        let x = nlp.pack(&start);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let (a, b) = (nlp.rows(&x), nlp.rows_portable(&x));
+        assert_eq!(bits(&a.values), bits(&b.values));
+        assert_eq!(a.offsets, b.offsets);
+        let entries = |r: &Rows| {
+            r.entries
+                .iter()
+                .map(|&(j, g)| (j, g.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(entries(&a), entries(&b));
+        let multipliers: Vec<(usize, f64)> =
+            (0..a.values.len()).step_by(5).map(|i| (i, 0.3)).collect();
+        let (ha, hb) = (
+            nlp.lagrangian_hessian(&x, &multipliers).unwrap(),
+            nlp.lagrangian_hessian_portable(&x, &multipliers).unwrap(),
+        );
+        assert_eq!(bits(&ha), bits(&hb));
+    }
+
     #[test]
     fn row_values_are_the_rows_values() {
         let problem = problem_with_obstacle();

@@ -108,6 +108,7 @@ impl BSplineBasis {
     }
 
     /// Knot span index `k` with `knots[k] <= u < knots[k + 1]` (the last span for `u = 1`).
+    #[inline(always)]
     fn span(&self, u: f64) -> usize {
         let last = self.control_count - 1;
         if u >= self.knots[last + 1] {
@@ -130,6 +131,7 @@ impl BSplineBasis {
 
     /// Non-zero basis functions and their derivatives up to [`MAX_DERIV`] at `u` (clamped to
     /// `[0, 1]`).
+    #[inline(always)]
     pub fn eval(&self, u: f64) -> BasisValues {
         let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
         let span = self.span(u);

@@ -54,12 +54,14 @@ impl Path {
     }
 
     /// `d^k P / dλ^k` for k = 0..=4 at λ.
+    #[inline(always)]
     pub fn derivatives(&self, lambda: f64) -> [[f64; 4]; 5] {
         let b = self.basis.eval(lambda);
         path_derivatives(&b, &self.control)
     }
 }
 
+#[inline(always)]
 fn path_derivatives(b: &BasisValues, control: &[[f64; 4]]) -> [[f64; 4]; 5] {
     std::array::from_fn(|k| {
         std::array::from_fn(|c| {
@@ -157,6 +159,7 @@ impl Motion {
     }
 
     /// `d^k λ / ds^k` for k = 0..=4 at normalised time s.
+    #[inline(always)]
     pub fn derivatives(&self, s: f64) -> [f64; 5] {
         let b = self.basis.eval(s);
         std::array::from_fn(|k| b.combine(k, &self.control))
@@ -174,6 +177,7 @@ pub struct FlatJets<S> {
 
 /// Composes path derivatives `P^(k)(λ)` (k = 0..=4, per flat output) with motion derivatives
 /// `λ^(k)(s)` (k = 0..=4) and the duration into time derivatives (Faà di Bruno to fourth order).
+#[inline(always)]
 pub fn compose<S: Scalar>(path: &[[S; 4]; 5], motion: &[S; 5], duration_s: S) -> FlatJets<S> {
     let [_, l1, l2, l3, l4] = *motion;
     let l1_2 = l1 * l1;
@@ -201,6 +205,7 @@ pub fn compose<S: Scalar>(path: &[[S; 4]; 5], motion: &[S; 5], duration_s: S) ->
 
 impl<S: Scalar> FlatJets<S> {
     /// Acceleration jets (acceleration, jerk, snap) per axis, as the model takes them.
+    #[inline(always)]
     pub fn accel_jets(&self) -> [Jet2<S>; 3] {
         std::array::from_fn(|c| {
             let p = &self.position[c];
@@ -209,6 +214,7 @@ impl<S: Scalar> FlatJets<S> {
     }
 
     /// Yaw jet (α, α̇, α̈).
+    #[inline(always)]
     pub fn yaw_jet(&self) -> Jet2<S> {
         Jet2::new(self.yaw[0], self.yaw[1], self.yaw[2])
     }
