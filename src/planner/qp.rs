@@ -636,10 +636,8 @@ mod tests {
         );
     }
 
-    /// Random QPs of the SQP's shape (a positive semi-definite, often singular P; dense rows
-    /// with x = 0 feasible; finite boxes, some variables fixed) against Clarabel: the same
-    /// optimal objective, a feasible point, and multipliers that satisfy stationarity.
-    /// Random QPs of the SQP's shape: singular P, dense rows, some variables fixed.
+    /// A random QP of the SQP's shape: a positive semi-definite, often singular P; dense rows
+    /// with x = 0 feasible; finite boxes, some variables fixed.
     struct RandomQp {
         n: usize,
         m: usize,
@@ -722,6 +720,9 @@ mod tests {
         }
     }
 
+    /// Random QPs of the SQP's shape (a positive semi-definite, often singular P; dense rows
+    /// with x = 0 feasible; finite boxes, some variables fixed) against Clarabel: the same
+    /// optimal objective, a feasible point, and multipliers that satisfy stationarity.
     #[test]
     fn random_qps_match_clarabel() {
         use clarabel::algebra::CscMatrix;
