@@ -3,6 +3,7 @@
 //! Data flows one way: a [`Problem`] (usually from a scene file) is transcribed into an NLP
 //! ([`problem`]), solved by the SQP ([`sqp`]) and re-verified on a dense grid ([`verify`]).
 
+pub mod active_set;
 pub mod ad;
 pub mod limits;
 pub mod model;

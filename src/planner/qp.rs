@@ -72,6 +72,9 @@ pub enum QpError {
     /// The iteration limit was reached (the QP may be infeasible or badly scaled).
     #[error("QP did not converge")]
     NotConverged,
+    /// The rows and bounds admit no point (found by the active-set solver).
+    #[error("QP infeasible")]
+    Infeasible,
 }
 
 /// A solution and its multipliers.
@@ -194,28 +197,7 @@ unsafe fn solve_avx2(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpErr
 /// it for AVX2.
 #[inline(always)]
 fn solve_portable(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError> {
-    let n = qp.linear.len();
-    let m = qp.rhs.len();
-    if n == 0
-        || qp.hessian.len() != n * n
-        || qp.rows.len() != m * n
-        || qp.lower.len() != n
-        || qp.upper.len() != n
-    {
-        return Err(QpError::BadData);
-    }
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    if !finite(qp.hessian) || !finite(qp.linear) || !finite(qp.rows) || !finite(qp.rhs) {
-        return Err(QpError::BadData);
-    }
-    if qp
-        .lower
-        .iter()
-        .zip(qp.upper)
-        .any(|(l, u)| l > u || l.is_nan())
-    {
-        return Err(QpError::BadData);
-    }
+    let (n, m) = validate(qp)?;
 
     // Scale rows to unit largest coefficient.
     let mut g = qp.rows.to_vec();
@@ -375,6 +357,34 @@ fn solve_portable(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError>
         }
     }
     Err(QpError::NotConverged)
+}
+
+/// The sizes `(n, m)` of consistent, finite data with at least one variable.
+#[inline(always)]
+pub(super) fn validate(qp: &Qp) -> Result<(usize, usize), QpError> {
+    let n = qp.linear.len();
+    let m = qp.rhs.len();
+    if n == 0
+        || qp.hessian.len() != n * n
+        || qp.rows.len() != m * n
+        || qp.lower.len() != n
+        || qp.upper.len() != n
+    {
+        return Err(QpError::BadData);
+    }
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !finite(qp.hessian) || !finite(qp.linear) || !finite(qp.rows) || !finite(qp.rhs) {
+        return Err(QpError::BadData);
+    }
+    if qp
+        .lower
+        .iter()
+        .zip(qp.upper)
+        .any(|(l, u)| l > u || l.is_nan())
+    {
+        return Err(QpError::BadData);
+    }
+    Ok((n, m))
 }
 
 /// Shifts `v` by a constant so that its smallest entry is at least 1 when it is not already
@@ -560,8 +570,86 @@ fn cholesky(a: &[f64], shift: f64, n: usize, lower: &mut [f64]) -> bool {
     true
 }
 
+/// Random QPs for the tests of both solvers.
+#[cfg(test)]
+pub(in crate::planner) mod random {
+    use super::Qp;
+
+    /// A random QP of the SQP's shape: a positive semi-definite, often singular P; dense rows
+    /// with x = 0 feasible; finite boxes, some variables fixed.
+    pub(in crate::planner) struct RandomQp {
+        pub n: usize,
+        pub m: usize,
+        pub p: Vec<f64>,
+        pub q: Vec<f64>,
+        pub g: Vec<f64>,
+        pub h: Vec<f64>,
+        pub lower: Vec<f64>,
+        pub upper: Vec<f64>,
+    }
+
+    impl RandomQp {
+        pub fn qp(&self) -> Qp<'_> {
+            Qp {
+                hessian: &self.p,
+                linear: &self.q,
+                rows: &self.g,
+                rhs: &self.h,
+                lower: &self.lower,
+                upper: &self.upper,
+            }
+        }
+    }
+
+    /// `count` random QPs; with `curvature > 0`, `P` gains `curvature · I` (strictly convex).
+    pub(in crate::planner) fn random_qps(count: usize, curvature: f64) -> Vec<RandomQp> {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        (0..count)
+            .map(|case| {
+                let n = 3 + case % 9;
+                let m = 2 + (case * 7) % 25;
+                // P = BᵀB with B of rank at most n − 1 (singular, like the slack's direction).
+                let rank = n - 1;
+                let b: Vec<f64> = (0..rank * n).map(|_| uniform()).collect();
+                let mut p = vec![0.0; n * n];
+                for i in 0..n {
+                    for j in 0..n {
+                        p[i * n + j] = (0..rank).map(|k| b[k * n + i] * b[k * n + j]).sum();
+                    }
+                    p[i * n + i] += curvature;
+                }
+                let q: Vec<f64> = (0..n).map(|_| 3.0 * uniform()).collect();
+                let g: Vec<f64> = (0..m * n).map(|_| uniform()).collect();
+                let h: Vec<f64> = (0..m).map(|_| uniform().abs()).collect();
+                let mut lower: Vec<f64> = (0..n).map(|_| -0.1 - uniform().abs()).collect();
+                let mut upper: Vec<f64> = (0..n).map(|_| 0.1 + uniform().abs()).collect();
+                if case % 5 == 0 {
+                    (lower[0], upper[0]) = (0.0, 0.0);
+                }
+                RandomQp {
+                    n,
+                    m,
+                    p,
+                    q,
+                    g,
+                    h,
+                    lower,
+                    upper,
+                }
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::random::{random_qps, RandomQp};
     use super::*;
 
     fn solve_default(qp: &Qp) -> QpSolution {
@@ -636,79 +724,10 @@ mod tests {
         );
     }
 
-    /// A random QP of the SQP's shape: a positive semi-definite, often singular P; dense rows
-    /// with x = 0 feasible; finite boxes, some variables fixed.
-    struct RandomQp {
-        n: usize,
-        m: usize,
-        p: Vec<f64>,
-        q: Vec<f64>,
-        g: Vec<f64>,
-        h: Vec<f64>,
-        lower: Vec<f64>,
-        upper: Vec<f64>,
-    }
-
-    impl RandomQp {
-        fn qp(&self) -> Qp<'_> {
-            Qp {
-                hessian: &self.p,
-                linear: &self.q,
-                rows: &self.g,
-                rhs: &self.h,
-                lower: &self.lower,
-                upper: &self.upper,
-            }
-        }
-    }
-
-    fn random_qps(count: usize) -> Vec<RandomQp> {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        (0..count)
-            .map(|case| {
-                let n = 3 + case % 9;
-                let m = 2 + (case * 7) % 25;
-                // P = BᵀB with B of rank at most n − 1 (singular, like the slack's direction).
-                let rank = n - 1;
-                let b: Vec<f64> = (0..rank * n).map(|_| uniform()).collect();
-                let mut p = vec![0.0; n * n];
-                for i in 0..n {
-                    for j in 0..n {
-                        p[i * n + j] = (0..rank).map(|k| b[k * n + i] * b[k * n + j]).sum();
-                    }
-                }
-                let q: Vec<f64> = (0..n).map(|_| 3.0 * uniform()).collect();
-                let g: Vec<f64> = (0..m * n).map(|_| uniform()).collect();
-                let h: Vec<f64> = (0..m).map(|_| uniform().abs()).collect();
-                let mut lower: Vec<f64> = (0..n).map(|_| -0.1 - uniform().abs()).collect();
-                let mut upper: Vec<f64> = (0..n).map(|_| 0.1 + uniform().abs()).collect();
-                if case % 5 == 0 {
-                    (lower[0], upper[0]) = (0.0, 0.0);
-                }
-                RandomQp {
-                    n,
-                    m,
-                    p,
-                    q,
-                    g,
-                    h,
-                    lower,
-                    upper,
-                }
-            })
-            .collect()
-    }
-
     #[test]
     fn the_vector_build_gives_the_same_bits() {
         // `solve` runs the AVX2 build where the CPU has it; both builds must agree exactly.
-        for random in random_qps(40) {
+        for random in random_qps(40, 0.0) {
             let qp = random.qp();
             let settings = QpSettings::default();
             let (a, b) = (solve(&qp, &settings), solve_portable(&qp, &settings));
@@ -727,7 +746,7 @@ mod tests {
     fn random_qps_match_clarabel() {
         use clarabel::algebra::CscMatrix;
         use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT};
-        for (case, random) in random_qps(40).iter().enumerate() {
+        for (case, random) in random_qps(40, 0.0).iter().enumerate() {
             let RandomQp {
                 n,
                 m,

@@ -239,6 +239,7 @@ pub fn solve(
     let status;
     let mut iteration = 0;
     let mut history: Vec<f64> = Vec::new();
+    let mut hint = ActiveHint::default();
     loop {
         let objective = dot(&c, &x);
         let violation = violation_of(&rows);
@@ -280,6 +281,7 @@ pub fn solve(
             lo,
             hi,
             qp_solver: settings.qp_solver,
+            hint: &hint,
         };
         let Some(step) = solve_subproblem(&region, &rows, &[]) else {
             // Try a smaller region once before giving up.
@@ -362,6 +364,7 @@ pub fn solve(
                 }
             }
         }
+        hint = step.active.clone();
         // Gradients only at the chosen trial point: the next iterate's, or the curvature pair
         // of a rejected step.
         let trial_rows = nlp.rows(&trial);
@@ -544,6 +547,22 @@ struct Step {
     row_multipliers: Vec<(usize, f64)>,
     /// The rows the last QP held, sorted (a second-order correction starts from them).
     working: Vec<usize>,
+    /// The constraints active at the step (where the solver reports them).
+    active: ActiveHint,
+}
+
+/// The constraints active at a subproblem's solution, by their indices in the NLP: the next
+/// subproblem's active-set solve starts from them.
+#[derive(Debug, Clone, Default)]
+struct ActiveHint {
+    /// Nonlinear rows (indices into [`Rows`]).
+    rows: Vec<usize>,
+    /// Linear rows (indices into [`Nlp::linear_rows`]).
+    linear: Vec<usize>,
+    /// Step components at their upper bound.
+    upper: Vec<usize>,
+    /// Step components at their lower bound.
+    lower: Vec<usize>,
 }
 
 /// Rows farther from activity than this share of their trust-region reach start outside the
@@ -566,6 +585,8 @@ struct Region<'a> {
     lo: &'a [f64],
     hi: &'a [f64],
     qp_solver: QpSolver,
+    /// Where the subproblem's active-set solve starts.
+    hint: &'a ActiveHint,
 }
 
 impl Region<'_> {
@@ -614,8 +635,10 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
         }
     }
     let n = x.len();
+    let mut hint = region.hint.clone();
     for _ in 0..WORKING_SET_ROUNDS {
-        let step = solve_qp(region, rows, &working)?;
+        let step = solve_qp(region, rows, &working, &hint)?;
+        hint = step.active.clone();
         let tolerance = 1e-9 * (1.0 + step.slack);
         let before = candidates.len();
         candidates.retain(|&i| {
@@ -641,24 +664,28 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
     // Still growing after every round: solve once with every candidate.
     working.extend(candidates);
     working.sort_unstable();
-    let step = solve_qp(region, rows, &working)?;
+    let step = solve_qp(region, rows, &working, &hint)?;
     Some(Step { working, ..step })
 }
 
 /// One QP over the nonlinear rows `kept` (indices into `rows`): by the dense interior-point
 /// method of [`super::qp`], or by Clarabel where that one does not converge.
-fn solve_qp(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
+fn solve_qp(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> Option<Step> {
     match region.qp_solver {
-        QpSolver::Dense => {
-            solve_qp_dense(region, rows, kept).or_else(|| solve_qp_clarabel(region, rows, kept))
-        }
+        QpSolver::Dense => solve_qp_dense(region, rows, kept, hint)
+            .or_else(|| solve_qp_clarabel(region, rows, kept)),
         QpSolver::Clarabel => solve_qp_clarabel(region, rows, kept),
     }
 }
 
 /// The subproblem with dense rows: the `kept` nonlinear rows, then the linear ones; the trust
 /// region and the variable bounds as bounds.
-fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> {
+///
+/// It is first solved with every row hard (no elastic slack) by the dual active-set method,
+/// which is exact and cheap at the vertex-like points the SQP ends at. Where that QP is
+/// infeasible, or its row multipliers sum to more than the penalty (so that the elastic
+/// problem would relax the rows), the elastic QP goes to the interior-point method.
+fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> Option<Step> {
     let Region {
         nlp,
         x,
@@ -667,9 +694,10 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
         ..
     } = *region;
     let n = x.len();
-    let width = n + 1; // the elastic slack is the last variable
     let linear = nlp.linear_rows();
     let m = kept.len() + linear.len();
+    // Rows over the step, with a last column for the elastic slack.
+    let width = n + 1;
     let mut g = vec![0.0; m * width];
     let mut h = Vec::with_capacity(m);
     for (r, &i) in kept.iter().enumerate() {
@@ -689,13 +717,64 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
     }
     let (mut lower, mut upper): (Vec<f64>, Vec<f64>) =
         (0..n).map(|j| region.step_bounds(j)).unzip();
+    let q = nlp.objective();
+
+    let hard: Vec<f64> = g
+        .chunks_exact(width)
+        .flat_map(|row| &row[..n])
+        .copied()
+        .collect();
+    let hard_qp = super::qp::Qp {
+        hessian: &hessian.a,
+        linear: q,
+        rows: &hard,
+        rhs: &h,
+        lower: &lower,
+        upper: &upper,
+    };
+    // The hint in the QP's own indices.
+    let mut local = vec![usize::MAX; rows.values.len()];
+    for (r, &i) in kept.iter().enumerate() {
+        local[i] = r;
+    }
+    let guess = super::active_set::ActiveSet {
+        rows: hint
+            .rows
+            .iter()
+            .filter_map(|&i| local.get(i).copied().filter(|&r| r != usize::MAX))
+            .chain(hint.linear.iter().map(|&r| kept.len() + r))
+            .collect(),
+        upper: hint.upper.clone(),
+        lower: hint.lower.clone(),
+    };
+    let attempt = super::active_set::solve(&hard_qp, &guess);
+    if let Ok((solution, active)) = attempt {
+        let z = &solution.row_multipliers[..kept.len()];
+        if z.iter().sum::<f64>() <= penalty {
+            let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
+                active.rows.iter().partition(|&&r| r < kept.len());
+            return Some(Step {
+                d: solution.x,
+                slack: 0.0,
+                row_multipliers: significant_multipliers(kept, z),
+                working: kept.to_vec(),
+                active: ActiveHint {
+                    rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
+                    linear: linear.into_iter().map(|r| r - kept.len()).collect(),
+                    upper: active.upper,
+                    lower: active.lower,
+                },
+            });
+        }
+    }
+
     lower.push(0.0);
     upper.push(f64::INFINITY);
     let mut p = vec![0.0; width * width];
     for i in 0..n {
         p[i * width..i * width + n].copy_from_slice(&hessian.a[i * n..(i + 1) * n]);
     }
-    let mut q = nlp.objective().to_vec();
+    let mut q = q.to_vec();
     q.push(penalty);
     let qp = super::qp::Qp {
         hessian: &p,
@@ -708,10 +787,15 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Step> 
     let solution = super::qp::solve(&qp, &super::qp::QpSettings::default()).ok()?;
     let d = solution.x[..n].to_vec();
     let z = &solution.row_multipliers[..kept.len()];
+    let row_multipliers = significant_multipliers(kept, z);
     Some(Step {
         d,
         slack: solution.x[n].max(0.0),
-        row_multipliers: significant_multipliers(kept, z),
+        active: ActiveHint {
+            rows: row_multipliers.iter().map(|&(i, _)| i).collect(),
+            ..ActiveHint::default()
+        },
+        row_multipliers,
         working: kept.to_vec(),
     })
 }
@@ -798,10 +882,15 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
     if d.iter().any(|v| !v.is_finite()) {
         return None;
     }
+    let row_multipliers = significant_multipliers(kept, &sol.z[..nonlinear_count]);
     Some(Step {
         d,
         slack: sol.x[n].max(0.0),
-        row_multipliers: significant_multipliers(kept, &sol.z[..nonlinear_count]),
+        active: ActiveHint {
+            rows: row_multipliers.iter().map(|&(i, _)| i).collect(),
+            ..ActiveHint::default()
+        },
+        row_multipliers,
         working: kept.to_vec(),
     })
 }
@@ -1101,9 +1190,10 @@ mod tests {
                 lo,
                 hi,
                 qp_solver: QpSolver::Dense,
+                hint: &ActiveHint::default(),
             };
             let all: Vec<usize> = (0..rows.values.len()).collect();
-            let full = solve_qp(&region, &rows, &all).expect("full QP");
+            let full = solve_qp(&region, &rows, &all, &ActiveHint::default()).expect("full QP");
             let generated = solve_subproblem(&region, &rows, &[]).expect("working-set QP");
             for (a, b) in full.d.iter().zip(&generated.d) {
                 assert!(
@@ -1147,9 +1237,11 @@ mod tests {
                     lo,
                     hi,
                     qp_solver: QpSolver::Dense,
+                    hint: &ActiveHint::default(),
                 };
                 let all: Vec<usize> = (0..rows.values.len()).collect();
-                let dense = solve_qp_dense(&region, &rows, &all).expect("dense QP");
+                let dense =
+                    solve_qp_dense(&region, &rows, &all, &ActiveHint::default()).expect("dense QP");
                 let clarabel = solve_qp_clarabel(&region, &rows, &all).expect("Clarabel QP");
                 let context = format!("x {x:?} radius {radius}");
                 for (a, b) in dense.d.iter().zip(&clarabel.d) {

@@ -1,0 +1,740 @@
+//! Goldfarb & Idnani's dual active-set method for strictly convex QPs, in the form of
+//! [`super::qp`]:
+//!
+//! ```text
+//!   min_x  ½ xᵀP x + qᵀx    s.t.  G x ≤ h,  lo ≤ x ≤ hi      (P positive definite)
+//! ```
+//! It starts at the unconstrained minimiser and adds one violated constraint at a time, dropping
+//! any whose multiplier would turn negative, so that every iterate is dual feasible and the
+//! first primal feasible one is optimal (Goldfarb & Idnani, *Math. Programming* 27, 1983; the
+//! factor updates follow Powell's and Turlach's `quadprog`). The SQP's subproblems end at
+//! vertex-like points, with about as many active rows as variables: each addition costs one
+//! pass over the rows and `O(n²)` for the factors, where an interior-point iteration forms and
+//! factors an `n × n` normal matrix from every row, and needs about twenty of them.
+//!
+//! The result is checked before it is returned (feasibility, signs of the multipliers,
+//! stationarity); where the check fails, or the factors lose rank, the caller gets an error and
+//! can fall back to the interior-point method.
+
+use super::qp::{validate, Qp, QpError, QpSolution};
+
+/// One constraint, `nᵀx ≥ b` in the method's convention.
+#[derive(Debug, Clone, Copy)]
+enum Constraint {
+    /// Row `i` of `G x ≤ h`: `n = −g_i`, `b = −h_i` (scaled).
+    Row(usize),
+    /// `x_j ≤ hi_j`: `n = −e_j`.
+    Upper(usize),
+    /// `x_j ≥ lo_j`: `n = e_j`.
+    Lower(usize),
+}
+
+/// The problem over the free variables, rows scaled to unit largest coefficient.
+struct Reduced {
+    n: usize,
+    /// `G` over the free variables, row-major `m × n`.
+    g: Vec<f64>,
+    h: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Reduced {
+    /// `nᵀx − b`: how far the constraint holds (negative when violated).
+    #[inline(always)]
+    fn slack(&self, c: Constraint, x: &[f64]) -> f64 {
+        match c {
+            Constraint::Row(i) => self.h[i] - dot(&self.g[i * self.n..(i + 1) * self.n], x),
+            Constraint::Upper(j) => self.hi[j] - x[j],
+            Constraint::Lower(j) => x[j] - self.lo[j],
+        }
+    }
+
+    /// `b` of `nᵀx ≥ b`.
+    #[inline(always)]
+    fn bound(&self, c: Constraint) -> f64 {
+        match c {
+            Constraint::Row(i) => -self.h[i],
+            Constraint::Upper(j) => -self.hi[j],
+            Constraint::Lower(j) => self.lo[j],
+        }
+    }
+
+    /// `Jᵀ n` for the column-major `n × n` matrix `j`.
+    #[inline(always)]
+    fn project(&self, c: Constraint, j: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        match c {
+            Constraint::Row(i) => {
+                let row = &self.g[i * n..(i + 1) * n];
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = -dot(&j[k * n..(k + 1) * n], row);
+                }
+            }
+            Constraint::Upper(v) | Constraint::Lower(v) => {
+                let sign = if matches!(c, Constraint::Upper(_)) {
+                    -1.0
+                } else {
+                    1.0
+                };
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = sign * j[k * n + v];
+                }
+            }
+        }
+    }
+
+    /// Adds `scale · n` to `out`.
+    #[inline(always)]
+    fn add_normal(&self, c: Constraint, scale: f64, out: &mut [f64]) {
+        let n = self.n;
+        match c {
+            Constraint::Row(i) => {
+                for (o, g) in out.iter_mut().zip(&self.g[i * n..(i + 1) * n]) {
+                    *o -= scale * g;
+                }
+            }
+            Constraint::Upper(j) => out[j] -= scale,
+            Constraint::Lower(j) => out[j] += scale,
+        }
+    }
+}
+
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// A plane rotation that maps `(a, b)` to `(hypot(a, b), 0)`: `(c, s)` with `c a + s b = r`.
+#[inline(always)]
+fn rotation(a: f64, b: f64) -> (f64, f64) {
+    let r = a.hypot(b);
+    (a / r, b / r)
+}
+
+/// Rotates columns `k` and `k + 1` of the column-major `n`-row matrix `j`.
+#[inline(always)]
+fn rotate_columns(j: &mut [f64], n: usize, k: usize, c: f64, s: f64) {
+    let (left, right) = j[k * n..(k + 2) * n].split_at_mut(n);
+    for (a, b) in left.iter_mut().zip(right.iter_mut()) {
+        let (x, y) = (*a, *b);
+        *a = c * x + s * y;
+        *b = -s * x + c * y;
+    }
+}
+
+/// Most constraint additions and drops, per variable and constraint.
+const MAX_STEPS_PER_CONSTRAINT: usize = 3;
+
+/// The constraints active at a solution, as indices of the QP: rows of `G x ≤ h`, and variables
+/// at their upper or lower bound. A solve may start from a guess of them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ActiveSet {
+    /// Rows of `G x ≤ h` that hold with equality.
+    pub rows: Vec<usize>,
+    /// Variables at their upper bound.
+    pub upper: Vec<usize>,
+    /// Variables at their lower bound.
+    pub lower: Vec<usize>,
+}
+
+/// Solves the QP by the dual active-set method; `P` must be positive definite on the variables
+/// that are not fixed by coinciding bounds. Multipliers are those of [`super::qp::solve`]
+/// (exactly zero on inactive rows); the active set is returned with them.
+///
+/// `guess` (say, the previous subproblem's active set) is where the method starts: its
+/// independent members are made active, and those whose multipliers come out negative are
+/// released, before the usual additions. A good guess leaves a handful of steps to take; any
+/// guess gives the same answer.
+pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
+    let (n_all, m) = validate(qp)?;
+    // Variables whose bounds coincide are substituted out.
+    let fixed: Vec<bool> = (0..n_all)
+        .map(|j| {
+            let (lo, hi) = (qp.lower[j], qp.upper[j]);
+            lo.is_finite() && hi.is_finite() && hi - lo <= 1e-13 * (1.0 + lo.abs().max(hi.abs()))
+        })
+        .collect();
+    let free: Vec<usize> = (0..n_all).filter(|&j| !fixed[j]).collect();
+    let n = free.len();
+    let mut x_all: Vec<f64> = (0..n_all)
+        .map(|j| {
+            if fixed[j] {
+                0.5 * (qp.lower[j] + qp.upper[j])
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let fixed_part = |row: &[f64]| -> f64 {
+        (0..n_all)
+            .filter(|&j| fixed[j])
+            .map(|j| row[j] * x_all[j])
+            .sum()
+    };
+    // q over the free variables, with the fixed ones' cross terms.
+    let q: Vec<f64> = free
+        .iter()
+        .map(|&r| qp.linear[r] + fixed_part(&qp.hessian[r * n_all..(r + 1) * n_all]))
+        .collect();
+    let mut g = vec![0.0; m * n];
+    let mut h = vec![0.0; m];
+    let mut row_scale = vec![1.0; m];
+    // Where each row, and each free variable's bounds, sit in `constraints`.
+    let mut row_position = vec![usize::MAX; m];
+    let mut constraints: Vec<Constraint> = Vec::with_capacity(m + 2 * n);
+    for i in 0..m {
+        let full = &qp.rows[i * n_all..(i + 1) * n_all];
+        let rhs = qp.rhs[i] - fixed_part(full);
+        let row = &mut g[i * n..(i + 1) * n];
+        for (o, &j) in row.iter_mut().zip(&free) {
+            *o = full[j];
+        }
+        let largest = row.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        if largest == 0.0 {
+            if rhs < 0.0 {
+                return Err(QpError::Infeasible);
+            }
+            continue;
+        }
+        row.iter_mut().for_each(|v| *v /= largest);
+        h[i] = rhs / largest;
+        row_scale[i] = 1.0 / largest;
+        row_position[i] = constraints.len();
+        constraints.push(Constraint::Row(i));
+    }
+    let lo: Vec<f64> = free.iter().map(|&j| qp.lower[j]).collect();
+    let hi: Vec<f64> = free.iter().map(|&j| qp.upper[j]).collect();
+    let mut free_index = vec![usize::MAX; n_all];
+    let mut upper_position = vec![usize::MAX; n];
+    let mut lower_position = vec![usize::MAX; n];
+    for (k, &j) in free.iter().enumerate() {
+        free_index[j] = k;
+        if hi[k].is_finite() {
+            upper_position[k] = constraints.len();
+            constraints.push(Constraint::Upper(k));
+        }
+        if lo[k].is_finite() {
+            lower_position[k] = constraints.len();
+            constraints.push(Constraint::Lower(k));
+        }
+    }
+    let problem = Reduced { n, g, h, lo, hi };
+    let rhs_norm = problem
+        .h
+        .iter()
+        .chain(
+            problem
+                .lo
+                .iter()
+                .chain(&problem.hi)
+                .filter(|v| v.is_finite()),
+        )
+        .fold(1.0_f64, |a, v| a.max(v.abs()));
+    let tolerance = 1e-10 * rhs_norm;
+
+    let mut x = vec![0.0; n];
+    let mut multipliers: Vec<(Constraint, f64)> = Vec::new();
+    let mut iterations = 0;
+    if n > 0 {
+        // P = L Lᵀ; J = L⁻ᵀ (column-major), so that J Jᵀ = P⁻¹.
+        let mut p = vec![0.0; n * n];
+        for (a, &r) in free.iter().enumerate() {
+            for (b, &c) in free.iter().enumerate() {
+                p[a * n + b] = qp.hessian[r * n_all + c];
+            }
+        }
+        let l = cholesky(&p, n).ok_or(QpError::Numerical)?;
+        let mut j = inverse_transpose_lower(&l, n);
+        let lookup = |table: &[usize], i: usize| table.get(i).copied().unwrap_or(usize::MAX);
+        let start: Vec<usize> = guess
+            .rows
+            .iter()
+            .map(|&i| lookup(&row_position, i))
+            .chain(
+                guess
+                    .upper
+                    .iter()
+                    .map(|&v| lookup(&upper_position, lookup(&free_index, v))),
+            )
+            .chain(
+                guess
+                    .lower
+                    .iter()
+                    .map(|&v| lookup(&lower_position, lookup(&free_index, v))),
+            )
+            .filter(|&c| c != usize::MAX)
+            .collect();
+        iterations = dual_active_set(
+            &problem,
+            &constraints,
+            &q,
+            &start,
+            &mut j,
+            &mut x,
+            &mut multipliers,
+            tolerance,
+            MAX_STEPS_PER_CONSTRAINT * (n + constraints.len()),
+        )?;
+        check(&problem, &p, &q, &x, &multipliers, &constraints, tolerance)?;
+    } else if constraints
+        .iter()
+        .any(|&c| problem.slack(c, &x) < -tolerance)
+    {
+        return Err(QpError::Infeasible);
+    }
+
+    for (&j, &v) in free.iter().zip(&x) {
+        x_all[j] = v;
+    }
+    let mut row_multipliers = vec![0.0; m];
+    let mut active = ActiveSet::default();
+    for &(c, u) in &multipliers {
+        match c {
+            Constraint::Row(i) => {
+                row_multipliers[i] = u * row_scale[i];
+                active.rows.push(i);
+            }
+            Constraint::Upper(k) => active.upper.push(free[k]),
+            Constraint::Lower(k) => active.lower.push(free[k]),
+        }
+    }
+    let solution = QpSolution {
+        x: x_all,
+        row_multipliers,
+        iterations,
+    };
+    Ok((solution, active))
+}
+
+/// The method's factors: `J = L⁻ᵀ Q` (column-major `n × n`) and the upper-triangular `R`
+/// (column-major, its first `q` columns in use), with `L⁻¹ N = Q [R; 0]` for the active normals
+/// `N`.
+struct Factors<'a> {
+    n: usize,
+    j: &'a mut [f64],
+    r: Vec<f64>,
+    /// Indices into the constraints, in the order of `R`'s columns.
+    active: Vec<usize>,
+}
+
+impl Factors<'_> {
+    /// Makes the constraint whose projection is `d = Jᵀ n` active: rotates `d₂` onto its first
+    /// entry and appends `d₁` to `R`.
+    #[inline(always)]
+    fn add(&mut self, index: usize, d: &mut [f64]) {
+        let (n, q) = (self.n, self.active.len());
+        for k in (q + 1..n).rev() {
+            if d[k] != 0.0 {
+                let (c, s) = rotation(d[k - 1], d[k]);
+                d[k - 1] = c * d[k - 1] + s * d[k];
+                d[k] = 0.0;
+                rotate_columns(self.j, n, k - 1, c, s);
+            }
+        }
+        self.r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+        self.active.push(index);
+    }
+
+    /// Releases the active constraint at position `at` and restores `R`'s triangle.
+    #[inline(always)]
+    fn drop(&mut self, at: usize) -> usize {
+        let (n, q) = (self.n, self.active.len());
+        let r = &mut self.r;
+        for c in at..q - 1 {
+            r.copy_within((c + 1) * n..(c + 1) * n + c + 2, c * n);
+        }
+        for k in at..q - 1 {
+            if r[k * n + k + 1] == 0.0 {
+                continue;
+            }
+            let (c, s) = rotation(r[k * n + k], r[k * n + k + 1]);
+            for col in k..q - 1 {
+                let (a, b) = (r[col * n + k], r[col * n + k + 1]);
+                r[col * n + k] = c * a + s * b;
+                r[col * n + k + 1] = -s * a + c * b;
+            }
+            rotate_columns(self.j, n, k, c, s);
+        }
+        self.active.remove(at)
+    }
+
+    /// `y = R⁻¹ v` on the first `q` entries.
+    #[inline(always)]
+    fn solve_r(&self, v: &[f64], y: &mut [f64]) {
+        let (n, q) = (self.n, self.active.len());
+        for k in (0..q).rev() {
+            let above: f64 = (k + 1..q).map(|c| self.r[c * n + k] * y[c]).sum();
+            y[k] = (v[k] - above) / self.r[k * n + k];
+        }
+    }
+
+    /// The minimiser with every active constraint held as an equality, and its multipliers:
+    /// `x = −J₂J₂ᵀq + J₁R⁻ᵀb`, `u = R⁻¹(R⁻ᵀb + J₁ᵀq)`.
+    fn equality_point(
+        &self,
+        problem: &Reduced,
+        constraints: &[Constraint],
+        linear: &[f64],
+        x: &mut [f64],
+        u: &mut Vec<f64>,
+    ) {
+        let (n, q) = (self.n, self.active.len());
+        let jq: Vec<f64> = (0..n)
+            .map(|k| dot(&self.j[k * n..(k + 1) * n], linear))
+            .collect();
+        // w = R⁻ᵀ b by forward substitution.
+        let mut w = vec![0.0; q];
+        for k in 0..q {
+            let b = problem.bound(constraints[self.active[k]]);
+            let sum: f64 = (0..k).map(|c| self.r[k * n + c] * w[c]).sum();
+            w[k] = (b - sum) / self.r[k * n + k];
+        }
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..n {
+            let weight = if k < q { w[k] } else { -jq[k] };
+            for (xi, jik) in x.iter_mut().zip(&self.j[k * n..(k + 1) * n]) {
+                *xi += weight * jik;
+            }
+        }
+        let v: Vec<f64> = (0..q).map(|k| w[k] + jq[k]).collect();
+        u.resize(q, 0.0);
+        self.solve_r(&v, u);
+    }
+}
+
+/// The method proper, with `J = L⁻ᵀ`; `start` are constraints to try first. On return `x` is the
+/// minimiser and `multipliers` holds the active constraints and their multipliers; the count of
+/// steps is returned.
+#[allow(clippy::too_many_arguments)]
+fn dual_active_set(
+    problem: &Reduced,
+    constraints: &[Constraint],
+    linear: &[f64],
+    start: &[usize],
+    j: &mut [f64],
+    x: &mut [f64],
+    multipliers: &mut Vec<(Constraint, f64)>,
+    tolerance: f64,
+    max_steps: usize,
+) -> Result<usize, QpError> {
+    let n = problem.n;
+    let mut factors = Factors {
+        n,
+        j,
+        r: vec![0.0; n * n],
+        active: Vec::with_capacity(n),
+    };
+    let mut u: Vec<f64> = Vec::with_capacity(n);
+    let mut is_active = vec![false; constraints.len()];
+    let mut d = vec![0.0; n];
+    let mut z = vec![0.0; n];
+    let mut dual = vec![0.0; n];
+    let mut steps = 0;
+
+    // The guess: its independent members as equalities, then release the ones whose
+    // multipliers are negative, one at a time (a dual-feasible start for the method).
+    for &index in start {
+        if is_active[index] || factors.active.len() == n {
+            continue;
+        }
+        problem.project(constraints[index], factors.j, &mut d);
+        let q = factors.active.len();
+        let along: f64 = d[q..].iter().map(|v| v * v).sum();
+        let total: f64 = d.iter().map(|v| v * v).sum();
+        if along > 1e-10 * total {
+            factors.add(index, &mut d);
+            is_active[index] = true;
+        }
+    }
+    loop {
+        factors.equality_point(problem, constraints, linear, x, &mut u);
+        let most_negative = (0..u.len()).min_by(|&a, &b| u[a].total_cmp(&u[b]));
+        match most_negative {
+            Some(k) if u[k] < 0.0 => {
+                is_active[factors.drop(k)] = false;
+                steps += 1;
+            }
+            _ => break,
+        }
+    }
+
+    loop {
+        // The most violated constraint.
+        let mut worst = (usize::MAX, -tolerance);
+        for (index, &c) in constraints.iter().enumerate() {
+            if is_active[index] {
+                continue;
+            }
+            let s = problem.slack(c, x);
+            if s < worst.1 {
+                worst = (index, s);
+            }
+        }
+        let (index, mut slack) = worst;
+        if index == usize::MAX {
+            // Recompute the point from the factors: it removes the drift of the steps.
+            factors.equality_point(problem, constraints, linear, x, &mut u);
+            u.iter_mut().for_each(|v| *v = v.max(0.0));
+            multipliers.clear();
+            multipliers.extend(
+                factors
+                    .active
+                    .iter()
+                    .map(|&i| constraints[i])
+                    .zip(u.iter().copied()),
+            );
+            return Ok(steps);
+        }
+        let p = constraints[index];
+        let mut u_p = 0.0;
+        loop {
+            steps += 1;
+            if steps > max_steps {
+                return Err(QpError::NotConverged);
+            }
+            let q = factors.active.len();
+            problem.project(p, factors.j, &mut d);
+            // Primal direction z = J₂ d₂ and dual direction R⁻¹ d₁.
+            z.iter_mut().for_each(|v| *v = 0.0);
+            for (column, dk) in factors.j.chunks_exact(n).zip(&d).skip(q) {
+                for (zi, jik) in z.iter_mut().zip(column) {
+                    *zi += jik * dk;
+                }
+            }
+            factors.solve_r(&d, &mut dual);
+            let along: f64 = d[q..].iter().map(|v| v * v).sum();
+            let total: f64 = d.iter().map(|v| v * v).sum();
+            // Partial step: the first active multiplier to reach zero.
+            let mut partial = (usize::MAX, f64::INFINITY);
+            for k in 0..q {
+                if dual[k] > 0.0 {
+                    let t = u[k] / dual[k];
+                    if t < partial.1 {
+                        partial = (k, t);
+                    }
+                }
+            }
+            // Full step: the violated constraint becomes active. (After a partial step p may
+            // hold to round-off: then it joins at once.)
+            let full = if along > 1e-14 * total.max(f64::MIN_POSITIVE) {
+                (-slack).max(0.0) / along
+            } else {
+                f64::INFINITY
+            };
+            let t = partial.1.min(full);
+            if !t.is_finite() {
+                return Err(QpError::Infeasible);
+            }
+            if full.is_finite() {
+                for (xi, zi) in x.iter_mut().zip(&z) {
+                    *xi += t * zi;
+                }
+            }
+            for k in 0..q {
+                // (The blocking multiplier lands on zero; round-off must not leave it below.)
+                u[k] = (u[k] - t * dual[k]).max(0.0);
+            }
+            u_p += t;
+            if full <= partial.1 {
+                factors.add(index, &mut d);
+                u.push(u_p);
+                is_active[index] = true;
+                break;
+            }
+            is_active[factors.drop(partial.0)] = false;
+            u.remove(partial.0);
+            slack = problem.slack(p, x);
+        }
+    }
+}
+
+/// Checks the answer: constraints hold, multipliers are non-negative, and the gradient of the
+/// Lagrangian vanishes (relative to the terms it is made of).
+fn check(
+    problem: &Reduced,
+    p: &[f64],
+    q: &[f64],
+    x: &[f64],
+    multipliers: &[(Constraint, f64)],
+    constraints: &[Constraint],
+    tolerance: f64,
+) -> Result<(), QpError> {
+    let n = problem.n;
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(QpError::Numerical);
+    }
+    if constraints
+        .iter()
+        .any(|&c| problem.slack(c, x) < -10.0 * tolerance)
+    {
+        return Err(QpError::NotConverged);
+    }
+    if multipliers.iter().any(|&(_, u)| u.is_nan() || u < 0.0) {
+        return Err(QpError::NotConverged);
+    }
+    // ∇f − N u = P x + q − Σ u n.
+    let mut residual: Vec<f64> = (0..n)
+        .map(|a| dot(&p[a * n..(a + 1) * n], x) + q[a])
+        .collect();
+    let scale = residual
+        .iter()
+        .chain(q)
+        .fold(1.0_f64, |m, v| m.max(v.abs()))
+        .max(multipliers.iter().fold(0.0_f64, |m, &(_, u)| m.max(u)));
+    for &(c, u) in multipliers {
+        problem.add_normal(c, -u, &mut residual);
+    }
+    let worst = residual.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if worst > 1e-9 * scale {
+        return Err(QpError::NotConverged);
+    }
+    Ok(())
+}
+
+/// Lower Cholesky factor (row-major) of the symmetric row-major `a`, or `None` when `a` is not
+/// positive definite.
+fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for k in 0..=i {
+            let sum = a[i * n + k] - dot(&l[i * n..i * n + k], &l[k * n..k * n + k]);
+            if i == k {
+                if sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return None;
+                }
+                l[i * n + i] = sum.sqrt();
+            } else {
+                l[i * n + k] = sum / l[k * n + k];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// `L⁻ᵀ` as a column-major matrix, from the row-major lower-triangular `l`: column `k` of the
+/// result is row `k` of `L⁻¹`.
+fn inverse_transpose_lower(l: &[f64], n: usize) -> Vec<f64> {
+    // Row k of L⁻¹ solves yᵀ L = e_kᵀ, i.e. Lᵀ y = e_k (back substitution, y_i = 0 for i > k).
+    let mut out = vec![0.0; n * n];
+    for k in 0..n {
+        let y = &mut out[k * n..(k + 1) * n];
+        for i in (0..=k).rev() {
+            let mut v = if i == k { 1.0 } else { 0.0 };
+            for c in i + 1..=k {
+                v -= l[c * n + i] * y[c];
+            }
+            y[i] = v / l[i * n + i];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::qp::random::random_qps;
+    use crate::planner::qp::{self, QpSettings};
+
+    #[test]
+    fn random_qps_match_the_interior_point_method() {
+        let mut active_rows = 0;
+        for (case, random) in random_qps(60, 0.05).iter().enumerate() {
+            let qp = random.qp();
+            let (exact, active) =
+                solve(&qp, &ActiveSet::default()).unwrap_or_else(|e| panic!("case {case}: {e}"));
+            // Started from its own active set, or from a wrong guess, it gives the same answer.
+            let (again, same) = solve(&qp, &active).expect("from the solution");
+            assert_eq!(same, active, "case {case}");
+            let wrong = ActiveSet {
+                rows: (0..random.m).step_by(2).collect(),
+                upper: (0..random.n).step_by(3).collect(),
+                lower: (1..random.n).step_by(3).collect(),
+            };
+            let (guessed, _) = solve(&qp, &wrong).expect("from a wrong guess");
+            for (a, b) in [(&again, &exact), (&guessed, &exact)] {
+                for (x, y) in a.x.iter().zip(&b.x) {
+                    assert!((x - y).abs() <= 1e-9, "case {case}: {x} against {y}");
+                }
+            }
+            let interior = qp::solve(&qp, &QpSettings::default()).expect("interior point");
+            let objective = |x: &[f64]| {
+                let n = random.n;
+                (0..n)
+                    .map(|i| x[i] * (0.5 * dot(&random.p[i * n..(i + 1) * n], x) + random.q[i]))
+                    .sum::<f64>()
+            };
+            let (a, b) = (objective(&exact.x), objective(&interior.x));
+            assert!(
+                (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
+                "case {case}: objective {a} against {b}"
+            );
+            for (j, (x, y)) in exact.x.iter().zip(&interior.x).enumerate() {
+                assert!((x - y).abs() <= 1e-5, "case {case}: x[{j}] {x} against {y}");
+            }
+            for (i, (z, w)) in exact
+                .row_multipliers
+                .iter()
+                .zip(&interior.row_multipliers)
+                .enumerate()
+            {
+                assert!(
+                    (z - w).abs() <= 1e-5 * (1.0 + w.abs()),
+                    "case {case}: z[{i}] {z} against {w}"
+                );
+            }
+            active_rows += exact.row_multipliers.iter().filter(|&&z| z > 0.0).count();
+            assert_eq!(exact.x.len(), random.n);
+            assert_eq!(exact.row_multipliers.len(), random.m);
+        }
+        // The cases must exercise rows, not only bounds.
+        assert!(active_rows > 60, "{active_rows} active rows");
+    }
+
+    #[test]
+    fn a_repeated_row_and_fixed_variable_are_handled() {
+        // min (x − 2)² + (y − 2)² + z², x + y ≤ 1 twice, z fixed at 0.5.
+        let qp = Qp {
+            hessian: &[2.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0],
+            linear: &[-4.0, -4.0, 0.0],
+            rows: &[1.0, 1.0, 0.0, 2.0, 2.0, 0.0],
+            rhs: &[1.0, 2.0],
+            lower: &[-10.0, -10.0, 0.5],
+            upper: &[10.0, 10.0, 0.5],
+        };
+        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+        assert_eq!(active.rows.len(), 1, "{active:?}");
+        assert!((s.x[0] - 0.5).abs() < 1e-12 && (s.x[1] - 0.5).abs() < 1e-12);
+        assert_eq!(s.x[2], 0.5);
+        // Stationarity: 2(x − 2) + z₁ + 2 z₂ = 0, so z₁ + 2 z₂ = 3.
+        let z = &s.row_multipliers;
+        assert!((z[0] + 2.0 * z[1] - 3.0).abs() < 1e-10, "{z:?}");
+        assert!(z.iter().all(|&v| v >= 0.0));
+    }
+
+    #[test]
+    fn infeasible_rows_are_reported() {
+        // x ≤ −1 and −x ≤ −1 (x ≥ 1).
+        let qp = Qp {
+            hessian: &[1.0],
+            linear: &[0.0],
+            rows: &[1.0, -1.0],
+            rhs: &[-1.0, -1.0],
+            lower: &[f64::NEG_INFINITY],
+            upper: &[f64::INFINITY],
+        };
+        assert_eq!(
+            solve(&qp, &ActiveSet::default()).err(),
+            Some(QpError::Infeasible)
+        );
+        // A singular P is refused, not solved wrongly.
+        let singular = Qp {
+            hessian: &[0.0],
+            ..qp
+        };
+        assert_eq!(
+            solve(&singular, &ActiveSet::default()).err(),
+            Some(QpError::Numerical)
+        );
+    }
+}
