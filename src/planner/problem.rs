@@ -482,7 +482,7 @@ impl<'a> SegmentNlp<'a> {
     }
 
     /// Rows per sample.
-    fn rows_per_sample(&self) -> usize {
+    pub(crate) fn rows_per_sample(&self) -> usize {
         DYNAMIC_ROWS + self.colliders.len()
     }
 

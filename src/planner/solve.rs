@@ -641,6 +641,8 @@ fn solve_segment(
     }
     let mut outcome: Option<SegmentOutcome> = None;
     let mut margin = 0.0;
+    // The last round's active set, as (grid instant, row within its sample) and linear rows.
+    let mut active: Option<(Vec<(f64, usize)>, sqp::ActiveHint)> = None;
     for round in 0.. {
         let nlp = SegmentNlp::new(problem, spec, &current, grid.clone()).with_margin(margin);
         let x0 = nlp.pack(&current);
@@ -656,8 +658,41 @@ fn solve_segment(
                 });
             }
         };
-        let result = sqp::solve(&nlp, &x0, &settings.sqp, control.cancel, &mut observe);
+        let per_sample = nlp.rows_per_sample();
+        let hint = match active.take() {
+            Some((rows, rest)) => sqp::ActiveHint {
+                rows: rows
+                    .iter()
+                    .filter_map(|&(s, local)| {
+                        let k = grid.partition_point(|&g| g < s);
+                        (grid.get(k) == Some(&s)).then_some(k * per_sample + local)
+                    })
+                    .collect(),
+                ..rest
+            },
+            None => sqp::ActiveHint::default(),
+        };
+        let result = sqp::solve_from(
+            &nlp,
+            &x0,
+            hint,
+            &settings.sqp,
+            control.cancel,
+            &mut observe,
+        );
         iterations += result.iterations;
+        active = Some((
+            result
+                .active
+                .rows
+                .iter()
+                .map(|&i| (grid[i / per_sample], i % per_sample))
+                .collect(),
+            sqp::ActiveHint {
+                rows: Vec::new(),
+                ..result.active.clone()
+            },
+        ));
         let status = match result.status {
             SqpStatus::Converged => PlanStatus::Converged,
             SqpStatus::Infeasible => PlanStatus::Infeasible,

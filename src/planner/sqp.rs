@@ -199,6 +199,8 @@ pub struct SqpResult {
     pub violation: f64,
     /// Row multipliers of the last subproblem (indexed like `rows`), zero for rows left out.
     pub multipliers: Vec<f64>,
+    /// The constraints active in the last subproblem.
+    pub active: ActiveHint,
 }
 
 /// Runs the SQP from `x0` (which must satisfy the bounds and linear rows).
@@ -207,6 +209,20 @@ pub struct SqpResult {
 pub fn solve(
     nlp: &dyn Nlp,
     x0: &[f64],
+    settings: &SqpSettings,
+    cancel: Option<&AtomicBool>,
+    observe: &mut dyn FnMut(&SqpIterate),
+) -> SqpResult {
+    solve_from(nlp, x0, ActiveHint::default(), settings, cancel, observe)
+}
+
+/// [`solve`], with the first subproblem's active-set solve started from `hint` (say, the
+/// active set a solve on a coarser grid ended with, in this problem's row numbering). Only the
+/// time taken depends on the hint.
+pub fn solve_from(
+    nlp: &dyn Nlp,
+    x0: &[f64],
+    mut hint: ActiveHint,
     settings: &SqpSettings,
     cancel: Option<&AtomicBool>,
     observe: &mut dyn FnMut(&SqpIterate),
@@ -239,7 +255,6 @@ pub fn solve(
     let status;
     let mut iteration = 0;
     let mut history: Vec<f64> = Vec::new();
-    let mut hint = ActiveHint::default();
     loop {
         let objective = dot(&c, &x);
         let violation = violation_of(&rows);
@@ -456,6 +471,7 @@ pub fn solve(
         iterations: iteration,
         violation,
         multipliers,
+        active: hint,
     }
 }
 
@@ -553,16 +569,16 @@ struct Step {
 
 /// The constraints active at a subproblem's solution, by their indices in the NLP: the next
 /// subproblem's active-set solve starts from them.
-#[derive(Debug, Clone, Default)]
-struct ActiveHint {
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ActiveHint {
     /// Nonlinear rows (indices into [`Rows`]).
-    rows: Vec<usize>,
+    pub rows: Vec<usize>,
     /// Linear rows (indices into [`Nlp::linear_rows`]).
-    linear: Vec<usize>,
-    /// Step components at their upper bound.
-    upper: Vec<usize>,
+    pub linear: Vec<usize>,
+    /// Step components at their upper bound (trust region or variable bound).
+    pub upper: Vec<usize>,
     /// Step components at their lower bound.
-    lower: Vec<usize>,
+    pub lower: Vec<usize>,
 }
 
 /// Rows farther from activity than this share of their trust-region reach start outside the
