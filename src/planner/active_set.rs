@@ -34,6 +34,8 @@ struct Reduced {
     n: usize,
     /// `G` over the free variables, row-major `m × n`.
     g: Vec<f64>,
+    /// The same, column-major: `G z` as a sum of columns vectorises.
+    columns: Vec<f64>,
     h: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
@@ -47,6 +49,27 @@ impl Reduced {
             Constraint::Row(i) => self.h[i] - dot(&self.g[i * self.n..(i + 1) * self.n], x),
             Constraint::Upper(j) => self.hi[j] - x[j],
             Constraint::Lower(j) => x[j] - self.lo[j],
+        }
+    }
+
+    /// `out = h − G x`: every row's slack.
+    #[inline(always)]
+    fn row_slacks(&self, x: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&self.h);
+        self.add_product(-1.0, x, out);
+    }
+
+    /// `out += scale · G z`.
+    #[inline(always)]
+    fn add_product(&self, scale: f64, z: &[f64], out: &mut [f64]) {
+        let m = out.len();
+        for (column, zj) in self.columns.chunks_exact(m).zip(z) {
+            let a = scale * zj;
+            if a != 0.0 {
+                for (o, g) in out.iter_mut().zip(column) {
+                    *o += a * g;
+                }
+            }
         }
     }
 
@@ -197,9 +220,10 @@ pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpEr
             }
             continue;
         }
-        row.iter_mut().for_each(|v| *v /= largest);
-        h[i] = rhs / largest;
-        row_scale[i] = 1.0 / largest;
+        let inverse = 1.0 / largest;
+        row.iter_mut().for_each(|v| *v *= inverse);
+        h[i] = rhs * inverse;
+        row_scale[i] = inverse;
         row_position[i] = constraints.len();
         constraints.push(Constraint::Row(i));
     }
@@ -219,7 +243,20 @@ pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpEr
             constraints.push(Constraint::Lower(k));
         }
     }
-    let problem = Reduced { n, g, h, lo, hi };
+    let mut columns = vec![0.0; m * n];
+    for i in 0..m {
+        for k in 0..n {
+            columns[k * m + i] = g[i * n + k];
+        }
+    }
+    let problem = Reduced {
+        n,
+        g,
+        columns,
+        h,
+        lo,
+        hi,
+    };
     let rhs_norm = problem
         .h
         .iter()
@@ -431,6 +468,13 @@ fn dual_active_set(
     let mut z = vec![0.0; n];
     let mut dual = vec![0.0; n];
     let mut steps = 0;
+    // h − G x, recomputed before each choice of a violated constraint (partial steps need
+    // only the chosen one's).
+    let mut row_slack = vec![0.0; problem.h.len()];
+    let slack_of = |c: Constraint, x: &[f64], row_slack: &[f64]| match c {
+        Constraint::Row(i) => row_slack[i],
+        _ => problem.slack(c, x),
+    };
 
     // The guess: its independent members as equalities, then release the ones whose
     // multipliers are negative, one at a time (a dual-feasible start for the method).
@@ -458,15 +502,21 @@ fn dual_active_set(
             _ => break,
         }
     }
+    problem.row_slacks(x, &mut row_slack);
+    let mut stale = false;
 
     loop {
         // The most violated constraint.
+        if stale {
+            problem.row_slacks(x, &mut row_slack);
+            stale = false;
+        }
         let mut worst = (usize::MAX, -tolerance);
         for (index, &c) in constraints.iter().enumerate() {
             if is_active[index] {
                 continue;
             }
-            let s = problem.slack(c, x);
+            let s = slack_of(c, x, &row_slack);
             if s < worst.1 {
                 worst = (index, s);
             }
@@ -526,10 +576,11 @@ fn dual_active_set(
             if !t.is_finite() {
                 return Err(QpError::Infeasible);
             }
-            if full.is_finite() {
+            if full.is_finite() && t > 0.0 {
                 for (xi, zi) in x.iter_mut().zip(&z) {
                     *xi += t * zi;
                 }
+                stale = true;
             }
             for k in 0..q {
                 // (The blocking multiplier lands on zero; round-off must not leave it below.)

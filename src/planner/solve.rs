@@ -672,14 +672,7 @@ fn solve_segment(
             },
             None => sqp::ActiveHint::default(),
         };
-        let result = sqp::solve_from(
-            &nlp,
-            &x0,
-            hint,
-            &settings.sqp,
-            control.cancel,
-            &mut observe,
-        );
+        let result = sqp::solve_from(&nlp, &x0, hint, &settings.sqp, control.cancel, &mut observe);
         iterations += result.iterations;
         active = Some((
             result
