@@ -63,6 +63,9 @@ impl Reduced {
     #[inline(always)]
     fn add_product(&self, scale: f64, z: &[f64], out: &mut [f64]) {
         let m = out.len();
+        if m == 0 {
+            return;
+        }
         for (column, zj) in self.columns.chunks_exact(m).zip(z) {
             let a = scale * zj;
             if a != 0.0 {
@@ -123,9 +126,21 @@ impl Reduced {
     }
 }
 
+/// `aᵀb` in four interleaved partial sums, which vectorise (a single running sum does not).
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut sums = [0.0; 4];
+    let (head_a, tail_a) = a.split_at(len - len % 4);
+    let (head_b, tail_b) = b.split_at(len - len % 4);
+    for (x, y) in head_a.chunks_exact(4).zip(head_b.chunks_exact(4)) {
+        for k in 0..4 {
+            sums[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = tail_a.iter().zip(tail_b).map(|(x, y)| x * y).sum();
+    (sums[0] + sums[2]) + (sums[1] + sums[3]) + tail
 }
 
 /// A plane rotation that maps `(a, b)` to `(hypot(a, b), 0)`: `(c, s)` with `c a + s b = r`.
@@ -170,6 +185,26 @@ pub struct ActiveSet {
 /// released, before the usual additions. A good guess leaves a handful of steps to take; any
 /// guess gives the same answer.
 pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { solve_avx2(qp, guess) };
+    }
+    solve_portable(qp, guess)
+}
+
+/// [`solve_portable`] compiled for AVX2 (four lanes instead of two in its sweeps over rows and
+/// columns); without FMA contraction the results are the same bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn solve_avx2(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
+    solve_portable(qp, guess)
+}
+
+/// The solver itself; everything it calls is inlined, so that [`solve_avx2`] compiles all of
+/// it for AVX2.
+#[inline(always)]
+fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
     let (n_all, m) = validate(qp)?;
     // Variables whose bounds coincide are substituted out.
     let fixed: Vec<bool> = (0..n_all)
@@ -408,6 +443,7 @@ impl Factors<'_> {
 
     /// The minimiser with every active constraint held as an equality, and its multipliers:
     /// `x = −J₂J₂ᵀq + J₁R⁻ᵀb`, `u = R⁻¹(R⁻ᵀb + J₁ᵀq)`.
+    #[inline(always)]
     fn equality_point(
         &self,
         problem: &Reduced,
@@ -444,6 +480,7 @@ impl Factors<'_> {
 /// minimiser and `multipliers` holds the active constraints and their multipliers; the count of
 /// steps is returned.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn dual_active_set(
     problem: &Reduced,
     constraints: &[Constraint],
@@ -602,6 +639,7 @@ fn dual_active_set(
 
 /// Checks the answer: constraints hold, multipliers are non-negative, and the gradient of the
 /// Lagrangian vanishes (relative to the terms it is made of).
+#[inline(always)]
 fn check(
     problem: &Reduced,
     p: &[f64],
@@ -645,6 +683,7 @@ fn check(
 
 /// Lower Cholesky factor (row-major) of the symmetric row-major `a`, or `None` when `a` is not
 /// positive definite.
+#[inline(always)]
 fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
     let mut l = vec![0.0; n * n];
     for i in 0..n {
@@ -665,6 +704,7 @@ fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
 
 /// `L⁻ᵀ` as a column-major matrix, from the row-major lower-triangular `l`: column `k` of the
 /// result is row `k` of `L⁻¹`.
+#[inline(always)]
 fn inverse_transpose_lower(l: &[f64], n: usize) -> Vec<f64> {
     // Row k of L⁻¹ solves yᵀ L = e_kᵀ, i.e. Lᵀ y = e_k (back substitution, y_i = 0 for i > k).
     let mut out = vec![0.0; n * n];
@@ -743,6 +783,22 @@ mod tests {
     }
 
     #[test]
+    fn the_vector_build_gives_the_same_bits() {
+        // `solve` runs the AVX2 build where the CPU has it; both builds must agree exactly.
+        for random in random_qps(40, 0.05) {
+            let qp = random.qp();
+            let none = ActiveSet::default();
+            let (a, a_set) = solve(&qp, &none).expect("solve");
+            let (b, b_set) = solve_portable(&qp, &none).expect("portable solve");
+            assert_eq!(a_set, b_set);
+            assert_eq!(a.iterations, b.iterations);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.x), bits(&b.x));
+            assert_eq!(bits(&a.row_multipliers), bits(&b.row_multipliers));
+        }
+    }
+
+    #[test]
     fn a_repeated_row_and_fixed_variable_are_handled() {
         // min (x − 2)² + (y − 2)² + z², x + y ≤ 1 twice, z fixed at 0.5.
         let qp = Qp {
@@ -761,6 +817,22 @@ mod tests {
         let z = &s.row_multipliers;
         assert!((z[0] + 2.0 * z[1] - 3.0).abs() < 1e-10, "{z:?}");
         assert!(z.iter().all(|&v| v >= 0.0));
+    }
+
+    #[test]
+    fn bounds_alone_clip_the_unconstrained_minimiser() {
+        // min (x − 2)² + (y + 3)² on the box [−1, 1]²: no rows at all.
+        let qp = Qp {
+            hessian: &[2.0, 0.0, 0.0, 2.0],
+            linear: &[-4.0, 6.0],
+            rows: &[],
+            rhs: &[],
+            lower: &[-1.0, -1.0],
+            upper: &[1.0, 1.0],
+        };
+        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+        assert_eq!(s.x, vec![1.0, -1.0]);
+        assert_eq!((active.upper, active.lower), (vec![0], vec![1]));
     }
 
     #[test]
