@@ -37,14 +37,19 @@ fn cold(c: &mut Criterion) {
     group.finish();
 }
 
-/// The SQP's QP subproblems by the dense interior-point solver (the default) and by Clarabel.
+/// The SQP's QP subproblems by the active-set solver (the default), by the dense interior-point
+/// solver alone and by Clarabel.
 fn qp_solver(c: &mut Criterion) {
     let (problem, settings) = load("example1");
     let mut group = c.benchmark_group("qp solver");
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500));
-    for (name, qp_solver) in [("dense", QpSolver::Dense), ("clarabel", QpSolver::Clarabel)] {
+    for (name, qp_solver) in [
+        ("dense", QpSolver::Dense),
+        ("interior point", QpSolver::InteriorPoint),
+        ("clarabel", QpSolver::Clarabel),
+    ] {
         let mut settings = settings.clone();
         settings.sqp.qp_solver = qp_solver;
         group.bench_function(format!("example1 {name}"), |b| {

@@ -256,10 +256,11 @@ fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
     assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
 }
 
-/// The dense interior-point QP solver and Clarabel lead the SQP to the same verified optimum
-/// (on the imposed path, whose few variables keep the Clarabel run short).
+/// The active-set QP solver (the default), the dense interior-point one and Clarabel lead the
+/// SQP to the same verified optimum (on the imposed path, whose few variables keep the
+/// Clarabel run short).
 #[test]
-fn the_dense_qp_and_clarabel_reach_the_same_optimum() {
+fn every_qp_solver_reaches_the_same_optimum() {
     use quadplan::planner::sqp::QpSolver;
     let problem = straight_problem(4, true);
     let solve_with = |qp_solver| {
@@ -267,9 +268,12 @@ fn the_dense_qp_and_clarabel_reach_the_same_optimum() {
         settings.sqp.qp_solver = qp_solver;
         plan(&problem, &settings, None, Control::default())
     };
-    let dense = solve_with(QpSolver::Dense);
-    let clarabel = solve_with(QpSolver::Clarabel);
-    for p in [&dense, &clarabel] {
+    let plans = [
+        solve_with(QpSolver::Dense),
+        solve_with(QpSolver::InteriorPoint),
+        solve_with(QpSolver::Clarabel),
+    ];
+    for p in &plans {
         assert_eq!(
             p.status,
             PlanStatus::Converged,
@@ -278,9 +282,8 @@ fn the_dense_qp_and_clarabel_reach_the_same_optimum() {
         );
         assert!(p.verification.holds);
     }
-    let (a, b) = (
-        dense.trajectory.duration_s(),
-        clarabel.trajectory.duration_s(),
-    );
-    assert!((a - b).abs() < 1e-4 * b, "dense {a} s, Clarabel {b} s");
+    let t: Vec<f64> = plans.iter().map(|p| p.trajectory.duration_s()).collect();
+    for other in &t[1..] {
+        assert!((t[0] - other).abs() < 1e-4 * other, "T by solver: {t:?}");
+    }
 }

@@ -127,10 +127,15 @@ pub struct SqpSettings {
 /// The solver of the SQP's QP subproblems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum QpSolver {
-    /// The dense interior-point method of [`super::qp`], with Clarabel where it does not
-    /// converge: several times faster on these small, dense subproblems.
+    /// The dual active-set method of [`super::active_set`] on the QP with every row hard,
+    /// warm-started from the last subproblem's active set; the elastic QP by the dense
+    /// interior-point method of [`super::qp`] where the rows must relax, and Clarabel where
+    /// that does not converge.
     #[default]
     Dense,
+    /// The dense interior-point method for every subproblem (Clarabel where it does not
+    /// converge).
+    InteriorPoint,
     /// Clarabel alone (sparse interior point).
     Clarabel,
 }
@@ -688,7 +693,9 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
 /// method of [`super::qp`], or by Clarabel where that one does not converge.
 fn solve_qp(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> Option<Step> {
     match region.qp_solver {
-        QpSolver::Dense => solve_qp_dense(region, rows, kept, hint)
+        QpSolver::Dense => solve_qp_dense(region, rows, kept, Some(hint))
+            .or_else(|| solve_qp_clarabel(region, rows, kept)),
+        QpSolver::InteriorPoint => solve_qp_dense(region, rows, kept, None)
             .or_else(|| solve_qp_clarabel(region, rows, kept)),
         QpSolver::Clarabel => solve_qp_clarabel(region, rows, kept),
     }
@@ -701,7 +708,12 @@ fn solve_qp(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> 
 /// which is exact and cheap at the vertex-like points the SQP ends at. Where that QP is
 /// infeasible, or its row multipliers sum to more than the penalty (so that the elastic
 /// problem would relax the rows), the elastic QP goes to the interior-point method.
-fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> Option<Step> {
+fn solve_qp_dense(
+    region: &Region,
+    rows: &Rows,
+    kept: &[usize],
+    hint: Option<&ActiveHint>,
+) -> Option<Step> {
     let Region {
         nlp,
         x,
@@ -735,52 +747,54 @@ fn solve_qp_dense(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHin
         (0..n).map(|j| region.step_bounds(j)).unzip();
     let q = nlp.objective();
 
-    let hard: Vec<f64> = g
-        .chunks_exact(width)
-        .flat_map(|row| &row[..n])
-        .copied()
-        .collect();
-    let hard_qp = super::qp::Qp {
-        hessian: &hessian.a,
-        linear: q,
-        rows: &hard,
-        rhs: &h,
-        lower: &lower,
-        upper: &upper,
-    };
-    // The hint in the QP's own indices.
-    let mut local = vec![usize::MAX; rows.values.len()];
-    for (r, &i) in kept.iter().enumerate() {
-        local[i] = r;
-    }
-    let guess = super::active_set::ActiveSet {
-        rows: hint
-            .rows
-            .iter()
-            .filter_map(|&i| local.get(i).copied().filter(|&r| r != usize::MAX))
-            .chain(hint.linear.iter().map(|&r| kept.len() + r))
-            .collect(),
-        upper: hint.upper.clone(),
-        lower: hint.lower.clone(),
-    };
-    let attempt = super::active_set::solve(&hard_qp, &guess);
-    if let Ok((solution, active)) = attempt {
-        let z = &solution.row_multipliers[..kept.len()];
-        if z.iter().sum::<f64>() <= penalty {
-            let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
-                active.rows.iter().partition(|&&r| r < kept.len());
-            return Some(Step {
-                d: solution.x,
-                slack: 0.0,
-                row_multipliers: significant_multipliers(kept, z),
-                working: kept.to_vec(),
-                active: ActiveHint {
-                    rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
-                    linear: linear.into_iter().map(|r| r - kept.len()).collect(),
-                    upper: active.upper,
-                    lower: active.lower,
-                },
-            });
+    if let Some(hint) = hint {
+        let hard: Vec<f64> = g
+            .chunks_exact(width)
+            .flat_map(|row| &row[..n])
+            .copied()
+            .collect();
+        let hard_qp = super::qp::Qp {
+            hessian: &hessian.a,
+            linear: q,
+            rows: &hard,
+            rhs: &h,
+            lower: &lower,
+            upper: &upper,
+        };
+        // The hint in the QP's own indices.
+        let mut local = vec![usize::MAX; rows.values.len()];
+        for (r, &i) in kept.iter().enumerate() {
+            local[i] = r;
+        }
+        let guess = super::active_set::ActiveSet {
+            rows: hint
+                .rows
+                .iter()
+                .filter_map(|&i| local.get(i).copied().filter(|&r| r != usize::MAX))
+                .chain(hint.linear.iter().map(|&r| kept.len() + r))
+                .collect(),
+            upper: hint.upper.clone(),
+            lower: hint.lower.clone(),
+        };
+        let attempt = super::active_set::solve(&hard_qp, &guess);
+        if let Ok((solution, active)) = attempt {
+            let z = &solution.row_multipliers[..kept.len()];
+            if z.iter().sum::<f64>() <= penalty {
+                let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
+                    active.rows.iter().partition(|&&r| r < kept.len());
+                return Some(Step {
+                    d: solution.x,
+                    slack: 0.0,
+                    row_multipliers: significant_multipliers(kept, z),
+                    working: kept.to_vec(),
+                    active: ActiveHint {
+                        rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
+                        linear: linear.into_iter().map(|r| r - kept.len()).collect(),
+                        upper: active.upper,
+                        lower: active.lower,
+                    },
+                });
+            }
         }
     }
 
@@ -1256,8 +1270,8 @@ mod tests {
                     hint: &ActiveHint::default(),
                 };
                 let all: Vec<usize> = (0..rows.values.len()).collect();
-                let dense =
-                    solve_qp_dense(&region, &rows, &all, &ActiveHint::default()).expect("dense QP");
+                let dense = solve_qp_dense(&region, &rows, &all, Some(&ActiveHint::default()))
+                    .expect("dense QP");
                 let clarabel = solve_qp_clarabel(&region, &rows, &all).expect("Clarabel QP");
                 let context = format!("x {x:?} radius {radius}");
                 for (a, b) in dense.d.iter().zip(&clarabel.d) {
