@@ -1,7 +1,7 @@
 //! A trust-region SQP for problems with a linear objective and many sampled inequality
 //! constraints (Sℓ∞QP: Fletcher's elastic SQP with an ℓ∞ penalty, Yuan's trust-region variant).
 //!
-//! Each iteration solves, with Clarabel,
+//! Each iteration solves the QP subproblem
 //! ```text
 //!   min_{d, s}  cᵀd + ½ dᵀ B d + μ s
 //!   s.t.        g_i(x) + ∇g_i(x)ᵀ d ≤ s     (screened nonlinear rows)
@@ -15,7 +15,10 @@
 //! cannot reach zero within the trust region (`g_i + ‖∇g_i‖₁ Δ < 0`) are left out of the
 //! subproblem, which does not change its solution; of the others, the QP starts from the ones
 //! near activity and takes in any row its step would violate (constraint generation), so each
-//! interior-point solve sees tens of rows rather than hundreds.
+//! QP sees tens of rows rather than hundreds. The QP goes first, with `s = 0`, to a dual
+//! active-set method started from the last subproblem's active set ([`super::active_set`]);
+//! only where the rows must relax does the elastic QP go to an interior-point method
+//! ([`super::qp`], or Clarabel); see [`QpSolver`].
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -689,8 +692,8 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
     Some(Step { working, ..step })
 }
 
-/// One QP over the nonlinear rows `kept` (indices into `rows`): by the dense interior-point
-/// method of [`super::qp`], or by Clarabel where that one does not converge.
+/// One QP over the nonlinear rows `kept` (indices into `rows`), by the solvers `qp_solver`
+/// names (see [`QpSolver`]); the active-set solve starts from `hint`.
 fn solve_qp(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> Option<Step> {
     match region.qp_solver {
         QpSolver::Dense => solve_qp_dense(region, rows, kept, Some(hint))
@@ -831,7 +834,8 @@ fn solve_qp_dense(
 }
 
 /// Interior-point multipliers of inactive rows are tiny but not zero: keep the ones that
-/// matter, so that the Lagrangian Hessian is built from the active samples only.
+/// matter, so that the Lagrangian Hessian is built from the active samples only (the
+/// active-set method's are exactly zero off its active set).
 fn significant_multipliers(kept: &[usize], z: &[f64]) -> Vec<(usize, f64)> {
     let largest = z.iter().copied().fold(0.0_f64, f64::max);
     kept.iter()
