@@ -39,7 +39,7 @@ impl Default for PlanSettings {
         Self {
             sqp: SqpSettings::default(),
             verify_factor: 10,
-            max_refinements: 8,
+            max_refinements: 16,
             tolerances: Tolerances::default(),
             max_routes: 6,
             parallel: true,
