@@ -10,7 +10,8 @@
 //! factor updates follow Powell's and Turlach's `quadprog`). The SQP's subproblems end at
 //! vertex-like points, with about as many active rows as variables: each addition costs one
 //! pass over the rows and `O(n²)` for the factors, where an interior-point iteration forms and
-//! factors an `n × n` normal matrix from every row, and needs about twenty of them.
+//! factors an `n × n` normal matrix from every row, and needs about twenty of them. Started from
+//! the previous subproblem's active set ([`ActiveSet`]), a solve takes a handful of steps.
 //!
 //! The result is checked before it is returned (feasibility, signs of the multipliers,
 //! stationarity); where the check fails, or the factors lose rank, the caller gets an error and
