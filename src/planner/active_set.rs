@@ -17,7 +17,7 @@
 //! stationarity); where the check fails, or the factors lose rank, the caller gets an error and
 //! can fall back to the interior-point method.
 
-use super::qp::{validate, Qp, QpError, QpSolution};
+use super::qp::{bounds_coincide, transpose, validate, Qp, QpError, QpSolution};
 
 /// One constraint, `nᵀx ≥ b` in the method's convention.
 #[derive(Debug, Clone, Copy)]
@@ -209,10 +209,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
     let (n_all, m) = validate(qp)?;
     // Variables whose bounds coincide are substituted out.
     let fixed: Vec<bool> = (0..n_all)
-        .map(|j| {
-            let (lo, hi) = (qp.lower[j], qp.upper[j]);
-            lo.is_finite() && hi.is_finite() && hi - lo <= 1e-13 * (1.0 + lo.abs().max(hi.abs()))
-        })
+        .map(|j| bounds_coincide(qp.lower[j], qp.upper[j]))
         .collect();
     let free: Vec<usize> = (0..n_all).filter(|&j| !fixed[j]).collect();
     let n = free.len();
@@ -279,12 +276,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             constraints.push(Constraint::Lower(k));
         }
     }
-    let mut columns = vec![0.0; m * n];
-    for i in 0..m {
-        for k in 0..n {
-            columns[k * m + i] = g[i * n + k];
-        }
-    }
+    let columns = transpose(&g, m, n);
     let problem = Reduced {
         n,
         g,

@@ -218,7 +218,7 @@ fn solve_portable(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError>
     let mut bounds = Vec::new();
     for j in 0..n {
         let (lo, hi) = (qp.lower[j], qp.upper[j]);
-        if lo.is_finite() && hi.is_finite() && hi - lo <= 1e-13 * (1.0 + lo.abs().max(hi.abs())) {
+        if bounds_coincide(lo, hi) {
             fixed[j] = true;
             x_base[j] = 0.5 * (lo + hi);
             continue;
@@ -232,12 +232,7 @@ fn solve_portable(qp: &Qp, settings: &QpSettings) -> Result<QpSolution, QpError>
             h.push(-lo);
         }
     }
-    let mut g_columns = vec![0.0; m * n];
-    for i in 0..m {
-        for j in 0..n {
-            g_columns[j * m + i] = g[i * n + j];
-        }
-    }
+    let g_columns = transpose(&g, m, n);
     let problem = Scaled {
         n,
         m,
@@ -385,6 +380,24 @@ pub(super) fn validate(qp: &Qp) -> Result<(usize, usize), QpError> {
         return Err(QpError::BadData);
     }
     Ok((n, m))
+}
+
+/// Whether the bounds `lo ≤ x ≤ hi` fix `x` (to rounding).
+#[inline(always)]
+pub(super) fn bounds_coincide(lo: f64, hi: f64) -> bool {
+    lo.is_finite() && hi.is_finite() && hi - lo <= 1e-13 * (1.0 + lo.abs().max(hi.abs()))
+}
+
+/// The column-major copy of the row-major `m × n` matrix `a`.
+#[inline(always)]
+pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; m * n];
+    for i in 0..m {
+        for j in 0..n {
+            out[j * m + i] = a[i * n + j];
+        }
+    }
+    out
 }
 
 /// Shifts `v` by a constant so that its smallest entry is at least 1 when it is not already
