@@ -661,13 +661,7 @@ fn solve_segment(
         let per_sample = nlp.rows_per_sample();
         let hint = match active.take() {
             Some((rows, rest)) => sqp::ActiveHint {
-                rows: rows
-                    .iter()
-                    .filter_map(|&(s, local)| {
-                        let k = grid.partition_point(|&g| g < s);
-                        (grid.get(k) == Some(&s)).then_some(k * per_sample + local)
-                    })
-                    .collect(),
+                rows: rows_on_grid(&rows, &grid, per_sample),
                 ..rest
             },
             None => sqp::ActiveHint::default(),
@@ -675,12 +669,7 @@ fn solve_segment(
         let result = sqp::solve_from(&nlp, &x0, hint, &settings.sqp, control.cancel, &mut observe);
         iterations += result.iterations;
         active = Some((
-            result
-                .active
-                .rows
-                .iter()
-                .map(|&i| (grid[i / per_sample], i % per_sample))
-                .collect(),
+            rows_at_instants(&result.active.rows, &grid, per_sample),
             sqp::ActiveHint {
                 rows: Vec::new(),
                 ..result.active.clone()
@@ -754,6 +743,23 @@ fn solve_segment(
         }
         None => unreachable!("the refinement loop runs at least once"),
     }
+}
+
+/// Rows (sample-major, `per_sample` to a sample) as (grid instant, row within its sample).
+fn rows_at_instants(rows: &[usize], grid: &[f64], per_sample: usize) -> Vec<(f64, usize)> {
+    rows.iter()
+        .filter_map(|&i| Some((*grid.get(i / per_sample)?, i % per_sample)))
+        .collect()
+}
+
+/// The rows of [`rows_at_instants`] on another (sorted) grid; instants it lacks are left out.
+fn rows_on_grid(rows: &[(f64, usize)], grid: &[f64], per_sample: usize) -> Vec<usize> {
+    rows.iter()
+        .filter_map(|&(s, local)| {
+            let k = grid.partition_point(|&g| g < s);
+            (grid.get(k) == Some(&s)).then_some(k * per_sample + local)
+        })
+        .collect()
 }
 
 /// Largest relative excess (of the limit's size) on the dense check that a final, backed-off
@@ -913,6 +919,19 @@ mod tests {
         assert!(hopelessly_behind(101, 6.7, Some((50, 6.3))));
         // Already shorter than the winner: it may still win.
         assert!(!hopelessly_behind(500, 6.2, Some((50, 6.3))));
+    }
+
+    #[test]
+    fn active_rows_follow_their_instants_to_a_refined_grid() {
+        let coarse = [0.0, 0.25, 0.5, 0.75, 1.0];
+        // Row 1 of sample 1, row 0 of sample 3, row 2 of sample 4 (3 rows per sample).
+        let rows = rows_at_instants(&[4, 9, 14], &coarse, 3);
+        assert_eq!(rows, vec![(0.25, 1), (0.75, 0), (1.0, 2)]);
+        // Samples inserted before and between them shift their indices.
+        let fine = [0.0, 0.1, 0.25, 0.4, 0.5, 0.6, 0.75, 1.0];
+        assert_eq!(rows_on_grid(&rows, &fine, 3), vec![7, 18, 23]);
+        // An instant the new grid lacks is left out, not moved to a neighbour.
+        assert_eq!(rows_on_grid(&rows, &[0.0, 0.3, 0.75, 1.0], 3), vec![6, 11]);
     }
 
     #[test]
