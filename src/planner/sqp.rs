@@ -589,6 +589,17 @@ pub struct ActiveHint {
     pub lower: Vec<usize>,
 }
 
+impl ActiveHint {
+    /// A hint of the rows alone: those with a multiplier (an interior-point solution names no
+    /// bounds as active).
+    fn of_rows(row_multipliers: &[(usize, f64)]) -> Self {
+        Self {
+            rows: row_multipliers.iter().map(|&(i, _)| i).collect(),
+            ..Self::default()
+        }
+    }
+}
+
 /// Rows farther from activity than this share of their trust-region reach start outside the
 /// working set of the subproblem; they join it only if the step would violate them.
 const WORKING_SET_REACH: f64 = 0.02;
@@ -779,8 +790,7 @@ fn solve_qp_dense(
             upper: hint.upper.clone(),
             lower: hint.lower.clone(),
         };
-        let attempt = super::active_set::solve(&hard_qp, &guess);
-        if let Ok((solution, active)) = attempt {
+        if let Ok((solution, active)) = super::active_set::solve(&hard_qp, &guess) {
             let z = &solution.row_multipliers[..kept.len()];
             if z.iter().sum::<f64>() <= penalty {
                 let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
@@ -824,10 +834,7 @@ fn solve_qp_dense(
     Some(Step {
         d,
         slack: solution.x[n].max(0.0),
-        active: ActiveHint {
-            rows: row_multipliers.iter().map(|&(i, _)| i).collect(),
-            ..ActiveHint::default()
-        },
+        active: ActiveHint::of_rows(&row_multipliers),
         row_multipliers,
         working: kept.to_vec(),
     })
@@ -920,10 +927,7 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
     Some(Step {
         d,
         slack: sol.x[n].max(0.0),
-        active: ActiveHint {
-            rows: row_multipliers.iter().map(|&(i, _)| i).collect(),
-            ..ActiveHint::default()
-        },
+        active: ActiveHint::of_rows(&row_multipliers),
         row_multipliers,
         working: kept.to_vec(),
     })
