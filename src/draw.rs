@@ -214,6 +214,7 @@ mod tests {
                 imposed: false,
                 yaw_free: true,
                 motion_free: 3,
+                motion_knot_grading: 0.0,
             }],
             samples: 20,
         }

@@ -78,7 +78,8 @@ fn example2_imposed_line_paper_sizes() {
 
 #[test]
 fn example2_fine_within_three_percent_of_the_true_minimum() {
-    // True minimum 5.755 s; reaches 5.887 s (+2.3 %).
+    // True minimum 5.755 s; reaches 5.815 s (+1.0 %) on knots graded 0.5 (5.887 s on uniform
+    // knots).
     let plan = solve("example2-fine");
     assert_verified(&plan, 5.755 * 1.03);
 }
@@ -99,7 +100,7 @@ fn example3_shortest_path_resting_at_corners() {
 
 #[test]
 fn example3_shortest_fine_within_three_percent() {
-    // True minimum 12.247 s; reaches 12.410 s (+1.3 %).
+    // True minimum 12.247 s; reaches 12.384 s (+1.1 %) on knots graded 0.5 (12.410 s uniform).
     let plan = solve("example3-shortest-fine");
     assert_verified(&plan, 12.247 * 1.03);
 }
@@ -131,16 +132,18 @@ fn torque_limit_binds_when_lowered() {
 
 #[test]
 fn example1_fine_converges_and_improves_on_the_paper_sizes() {
-    // True minimum 5.288 s; reaches 5.775 s (+9.2 %). The 3 % target is not met yet.
+    // True minimum 5.288 s; reaches 5.568 s (+5.3 %) on motion knots graded 0.7 (5.775 s on
+    // uniform knots). The 3 % target is not met yet.
     let plan = solve("example1-fine");
-    assert_verified(&plan, 5.80);
+    assert_verified(&plan, 5.60);
 }
 
 #[test]
 fn example3_free_fine_goes_below_the_reference() {
-    // Nm 16 by continuation from Nm 4 (every route tried at the coarse size): reaches 6.242 s,
-    // below the reference's 6.30 s for the paper sizes and this planner's 6.291 s there.
+    // Nm 16 by continuation from Nm 4 (every route tried at the coarse size), on knots graded
+    // 0.3: reaches 6.167 s, below the reference's 6.30 s for the paper sizes and this planner's
+    // 6.291 s there.
     let plan = solve("example3-free-fine");
-    assert_verified(&plan, 6.26);
+    assert_verified(&plan, 6.19);
     assert!(plan.routes_tried >= 2);
 }

@@ -24,6 +24,7 @@ fn straight_problem(motion_free: usize, imposed: bool) -> Problem {
             imposed,
             yaw_free: true,
             motion_free,
+            motion_knot_grading: 0.0,
         }],
         samples: 60,
     }
@@ -227,14 +228,17 @@ fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
     // A warm re-solve of the default scene that ends at the grid cap with one rotor-speed peak
     // between samples 1.2e-4 over w_max (tolerance 1e-4): a final solve with the sampled
     // limits backed off by four times that excess holds on the dense check.
+    // The default scene as it was when this case was found: uniform motion knots.
     let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
     let settings = PlanSettings {
         parallel: false,
         ..scene.plan_settings().clone()
     };
-    let cold = plan(scene.problem(), &settings, None, Control::default());
+    let mut uniform = scene.problem().clone();
+    uniform.segments[0].motion_knot_grading = 0.0;
+    let cold = plan(&uniform, &settings, None, Control::default());
     assert_eq!(cold.status, PlanStatus::Converged);
-    let mut moved = scene.problem().clone();
+    let mut moved = uniform.clone();
     let mut control = cold.trajectory.segments[0].path.control().to_vec();
     control[7][0] += 0.5;
     moved.segments[0].path = Path::new(control).unwrap();
@@ -254,6 +258,23 @@ fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
     assert!(warm.verification.holds);
     let duration_s = warm.trajectory.duration_s();
     assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
+}
+
+#[test]
+fn a_tiny_step_from_inflated_curvature_is_not_taken_for_convergence() {
+    // On knots graded 0.75, example2-fine's first step is rejected and its damped-BFGS update
+    // inflates the curvature model so much that the next step is 3e-6 long: the solve used to
+    // report "converged" there, at T = 7.24 s with no limit binding. The Lagrangian gradient
+    // left at that point gives it away; the model restarts and the solve goes on.
+    let scene = quadplan::scene::load("scenes/example2-fine.toml").unwrap();
+    let mut problem = scene.problem().clone();
+    problem.segments[0].motion_knot_grading = 0.75;
+    let result = plan(&problem, scene.plan_settings(), None, Control::default());
+    assert_eq!(result.status, PlanStatus::Converged);
+    assert!(result.verification.holds);
+    let duration_s = result.trajectory.duration_s();
+    assert!(duration_s < 5.85, "T {duration_s}");
+    assert!(!result.binding.is_empty());
 }
 
 /// The active-set QP solver (the default), the dense interior-point one and Clarabel lead the

@@ -579,6 +579,24 @@ fn too_few_motion_control_points() {
 }
 
 #[test]
+fn knot_grading_out_of_range() {
+    for bad in ["0.95", "-0.1"] {
+        let text = edit(
+            BASE,
+            "control_points = 2",
+            &format!("control_points = 2\nknot_grading = {bad}"),
+        );
+        refused(
+            "grading",
+            &text,
+            line_of(&text, "knot_grading"),
+            "motion.knot_grading",
+            "from 0 to 0.9",
+        );
+    }
+}
+
+#[test]
 fn empty_workspace() {
     let text = edit(BASE, "max = [10.0, 10.0, 14.0]", "max = [10.0, 0.0, 14.0]");
     refused(

@@ -6,6 +6,7 @@ use super::document::{
 };
 use super::edits::set_box_size;
 use super::picking::Pick;
+use crate::planner::trajectory::MAX_KNOT_GRADING;
 use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc, ShapeKind};
 use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS};
 use eframe::egui;
@@ -147,6 +148,24 @@ fn path_ui(
             .changed()
         {
             motion.control_points = Some(spanned(n));
+            changed = true;
+        }
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("knot grading");
+        let mut g = motion.knot_grading.as_ref().map_or(0.0, |g| *g.get_ref());
+        if ui
+            .add(
+                egui::DragValue::new(&mut g)
+                    .range(0.0..=MAX_KNOT_GRADING)
+                    .speed(0.01)
+                    .fixed_decimals(2),
+            )
+            .labelled_by(label.id)
+            .on_hover_text("motion knots crowded towards both ends: 0 uniform")
+            .changed()
+        {
+            motion.knot_grading = Some(spanned(g));
             changed = true;
         }
     });

@@ -85,6 +85,9 @@ pub struct SegmentSpec {
     pub yaw_free: bool,
     /// Number of free motion-profile control points Nm.
     pub motion_free: usize,
+    /// Interior-knot grading of the motion profile, in `[0, MAX_KNOT_GRADING]` (0: uniform
+    /// knots, as in the paper; see [`crate::planner::spline::BSplineBasis::graded`]).
+    pub motion_knot_grading: f64,
 }
 
 /// Everything the optimizer needs to know.
@@ -748,6 +751,7 @@ mod tests {
                 imposed: false,
                 yaw_free: true,
                 motion_free: 4,
+                motion_knot_grading: 0.0,
             }],
             samples: 15,
         }

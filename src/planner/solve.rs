@@ -360,7 +360,9 @@ fn plan_coarse_to_fine(
     }
     let mut start = first.trajectory.clone();
     for (segment, spec) in start.segments.iter_mut().zip(&problem.segments) {
-        segment.motion = segment.motion.resampled(spec.motion_free);
+        segment.motion = segment
+            .motion
+            .resampled(spec.motion_free, spec.motion_knot_grading);
     }
     let mut fine = plan(problem, &single, Some(&start), control);
     fine.iterations += first.iterations;
@@ -410,6 +412,7 @@ fn structure_matches(problem: &Problem, warm: &Trajectory) -> bool {
         && warm.segments.iter().zip(&problem.segments).all(|(w, s)| {
             w.path.control().len() == s.path.control().len()
                 && w.motion.free().len() == s.motion_free
+                && w.motion.knot_grading() == s.motion_knot_grading
                 && w.duration_s.is_finite()
                 && w.duration_s > 0.0
         })
@@ -467,7 +470,7 @@ fn worst_dynamic_row(problem: &Problem, segment: &Segment) -> f64 {
 /// The initial guess for a segment along `path`: an evenly spread motion profile and the
 /// shortest duration (on a 10 % ladder) at which every dynamic limit holds on the grid.
 fn safe_start(problem: &Problem, spec: &SegmentSpec, path: Path) -> Segment {
-    let motion = Motion::smoothstep(spec.motion_free);
+    let motion = Motion::smoothstep_graded(spec.motion_free, spec.motion_knot_grading);
     let control = path.control();
     let first = control[0];
     let last = control[control.len() - 1];

@@ -1,4 +1,4 @@
-//! Clamped B-splines on `[0, 1]` with uniform interior knots.
+//! Clamped B-splines on `[0, 1]` with uniform or graded interior knots.
 //!
 //! Both the path `P(λ)` and the motion profile `λ(s)` are clamped quintic B-splines. Local support
 //! means that only `degree + 1` control points act on any parameter value; [`BSplineBasis::eval`]
@@ -44,14 +44,28 @@ impl BSplineBasis {
     ///
     /// Returns `None` when `control_count < SUPPORT` (a quintic needs six control points).
     pub fn new(control_count: usize) -> Option<Self> {
-        if control_count < SUPPORT {
+        Self::graded(control_count, 0.0)
+    }
+
+    /// A clamped basis whose interior knots crowd towards both ends: the uniform knot `s` moves
+    /// to `s − g sin(2πs) / 2π`, so the end spans are `1 − g` and the middle ones `1 + g` times
+    /// the uniform width. `grading = 0` is [`Self::new`]. A time-optimal motion profile
+    /// changes fastest at its pinned ends (attitude ramps at full thrust), where knots buy the
+    /// most time.
+    ///
+    /// Returns `None` when `control_count < SUPPORT` or `grading` is not in `[0, 1)`.
+    pub fn graded(control_count: usize, grading: f64) -> Option<Self> {
+        if control_count < SUPPORT || !(0.0..1.0).contains(&grading) {
             return None;
         }
         let interior = control_count - SUPPORT;
         let segments = interior + 1;
         let mut knots = Vec::with_capacity(control_count + SUPPORT);
         knots.extend(std::iter::repeat_n(0.0, SUPPORT));
-        knots.extend((1..=interior).map(|i| i as f64 / segments as f64));
+        knots.extend((1..=interior).map(|i| {
+            let s = i as f64 / segments as f64;
+            s - grading * (std::f64::consts::TAU * s).sin() / std::f64::consts::TAU
+        }));
         knots.extend(std::iter::repeat_n(1.0, SUPPORT));
         let mut basis = Self {
             control_count,
@@ -117,7 +131,8 @@ impl BSplineBasis {
         if u <= self.knots[DEGREE] {
             return DEGREE;
         }
-        // Uniform interior knots: direct index, then guard against rounding.
+        // The uniform knots' direct index, then a walk: graded knots sit at most
+        // `g · segments / 2π` spans from their uniform places.
         let segments = self.segment_count() as f64;
         let mut k = DEGREE + ((u * segments).floor() as usize).min(self.segment_count() - 1);
         while k > DEGREE && u < self.knots[k] {
@@ -275,31 +290,59 @@ mod tests {
     }
 
     #[test]
+    fn out_of_range_gradings_are_refused() {
+        assert!(BSplineBasis::graded(10, 1.0).is_none());
+        assert!(BSplineBasis::graded(10, -0.1).is_none());
+        assert!(BSplineBasis::graded(10, f64::NAN).is_none());
+        assert_eq!(BSplineBasis::graded(10, 0.0), BSplineBasis::new(10));
+    }
+
+    #[test]
     fn values_match_cox_de_boor() {
-        for n in [6, 7, 11, 23] {
-            let basis = BSplineBasis::new(n).unwrap();
+        for (n, grading) in [
+            (6, 0.0),
+            (7, 0.0),
+            (11, 0.0),
+            (23, 0.0),
+            (11, 0.7),
+            (40, 0.9),
+        ] {
+            let basis = BSplineBasis::graded(n, grading).unwrap();
             let control = test_control(n);
             for k in 0..=200 {
                 let u = k as f64 / 200.0;
                 let fast = basis.eval(u).combine(0, &control);
                 let slow = spline_value(&basis, &control, u);
-                assert!((fast - slow).abs() < 1e-12, "n={n} u={u}: {fast} vs {slow}");
+                assert!(
+                    (fast - slow).abs() < 1e-12,
+                    "n={n} g={grading} u={u}: {fast} vs {slow}"
+                );
             }
         }
     }
 
     #[test]
     fn every_derivative_matches_the_recursion() {
-        for n in [6, 9, 16, 40] {
-            let basis = BSplineBasis::new(n).unwrap();
+        for (n, grading) in [
+            (6, 0.0),
+            (9, 0.0),
+            (16, 0.0),
+            (40, 0.0),
+            (16, 0.7),
+            (40, 0.9),
+        ] {
+            let basis = BSplineBasis::graded(n, grading).unwrap();
             for k in 0..=397 {
                 let u = k as f64 / 397.0;
                 let fast = basis.eval(u);
-                let slow = basis.eval_recursive(basis.span(u), u);
+                let span = basis.span(u);
+                assert!(basis.knots[span] <= u && (u < basis.knots[span + 1] || u == 1.0));
+                let slow = basis.eval_recursive(span, u);
                 assert_eq!(fast.first, slow.first);
                 for order in 0..=MAX_DERIV {
-                    // Derivatives grow with the number of spans to the power of their order.
-                    let scale = (n as f64).powi(order as i32);
+                    // Derivatives grow with the number of spans to the power of their order
+                    // (graded end spans are narrower by up to 1 − g).
+                    let scale = (n as f64 / (1.0 - grading)).powi(order as i32);
                     for j in 0..SUPPORT {
                         let (a, b) = (fast.d[order][j], slow.d[order][j]);
                         assert!(

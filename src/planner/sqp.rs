@@ -31,6 +31,11 @@ use std::time::{Duration, Instant};
 const MAX_PENALTY: f64 = 1e8;
 /// Accepted steps over which progress is judged for convergence.
 const STALL_WINDOW: usize = 5;
+/// Diagonal of the curvature model before the first curvature pair sizes it.
+const INITIAL_CURVATURE: f64 = 1e-4;
+/// Largest Lagrangian gradient, relative to the objective's, at a converged interior step. At
+/// genuine optima of the shipped scenes it is at most 5e-4.
+const KKT_RESIDUAL_MAX: f64 = 1e-2;
 
 /// Nonlinear inequality rows `g(x) ≤ 0` with sparse gradients.
 #[derive(Debug, Clone, Default)]
@@ -245,8 +250,10 @@ pub fn solve_from(
         .map(|(&v, (&l, &h))| v.clamp(l, h))
         .collect();
     let mut rows = nlp.rows(&x);
-    let mut hessian = DenseSym::scaled_identity(n, 1e-4);
+    let mut hessian = DenseSym::scaled_identity(n, INITIAL_CURVATURE);
     let mut scaled_initial_hessian = false;
+    // Whether `hessian` was reset at this iterate (see the stationarity check).
+    let mut hessian_fresh = false;
     let hessian_floor = 1e-6;
     // Share of the convexified curvature the model uses. Clipping the indefinite Lagrangian
     // overstates curvature where its parts cancel; that shows as interior steps that gain about
@@ -342,6 +349,26 @@ pub fn solve_from(
         let stuck_infeasible = penalty >= MAX_PENALTY
             && violation > settings.feasibility_tol
             && step.slack >= violation - 1e-9 * (1.0 + violation);
+        // A small model decrease means stationarity only when the curvature behind it is real.
+        // Inside the region `B d` is the Lagrangian gradient the QP's multipliers leave; a large
+        // one means `B` is inflated (a damped-BFGS update from a rejected step taken at large
+        // multipliers) and the step is tiny only because of it. Such a point is not a KKT point:
+        // restart the curvature model there once instead of stopping (a graded-knot example2
+        // stopped at T = 7.24 s, 2 iterations, no limit binding).
+        if converged_model
+            && inside_region
+            && !hessian_fresh
+            && violation <= settings.feasibility_tol
+        {
+            let residual = max_abs(&hessian.mul(&step.d));
+            if residual > KKT_RESIDUAL_MAX * max_abs(&c).max(f64::MIN_POSITIVE) {
+                hessian = DenseSym::scaled_identity(n, INITIAL_CURVATURE);
+                scaled_initial_hessian = false;
+                curvature_share = 1.0;
+                hessian_fresh = true;
+                continue;
+            }
+        }
         if converged_model || step_norm < 1e-10 || stuck_infeasible {
             store_multipliers(&mut multipliers, &step.row_multipliers);
             if violation <= settings.feasibility_tol {
@@ -426,6 +453,7 @@ pub fn solve_from(
         if ratio > 0.1 {
             x = trial;
             rows = trial_rows;
+            hessian_fresh = false;
             if let Some(exact) = nlp
                 .lagrangian_hessian(&x, &step.row_multipliers)
                 .filter(|h| h.iter().all(|v| v.is_finite()))
@@ -967,6 +995,11 @@ fn csc_from_row_major(
 struct DenseSym {
     n: usize,
     a: Vec<f64>,
+}
+
+/// Largest absolute entry (0 for an empty slice).
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
 }
 
 impl DenseSym {

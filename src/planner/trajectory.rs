@@ -10,6 +10,9 @@ use super::spline::{BSplineBasis, BasisValues, SUPPORT};
 
 /// Number of motion-profile control points pinned at each end (λ, λ', λ'', λ''' fixed).
 pub const MOTION_PINNED: usize = 4;
+/// Largest interior-knot grading of a motion profile: its end spans are then a tenth of the
+/// uniform width.
+pub const MAX_KNOT_GRADING: f64 = 0.9;
 
 /// The geometric path `P(λ) = (x, y, z, α)(λ)`, λ ∈ [0, 1], a clamped quintic B-spline.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,20 +82,38 @@ fn path_derivatives(b: &BasisValues, control: &[[f64; 4]]) -> [[f64; 4]; 5] {
 pub struct Motion {
     basis: BSplineBasis,
     control: Vec<f64>,
+    /// Interior-knot grading of `basis` (see [`BSplineBasis::graded`]).
+    knot_grading: f64,
 }
 
 impl Motion {
-    /// A motion profile with the given free (interior) control values, in order.
+    /// A motion profile with the given free (interior) control values, in order, on uniform
+    /// knots.
     pub fn new(free: &[f64]) -> Self {
+        Self::graded(free, 0.0)
+    }
+
+    /// A motion profile with the given free control values on knots graded towards both ends
+    /// by `knot_grading` in `[0, 1)` (values outside are clamped into it).
+    pub fn graded(free: &[f64], knot_grading: f64) -> Self {
+        let knot_grading = if knot_grading.is_finite() {
+            knot_grading.clamp(0.0, MAX_KNOT_GRADING)
+        } else {
+            0.0
+        };
         let mut control = vec![0.0; MOTION_PINNED];
         control.extend_from_slice(free);
         control.extend(std::iter::repeat_n(1.0, MOTION_PINNED));
-        // MOTION_PINNED * 2 >= SUPPORT, so the basis always exists.
-        let basis = match BSplineBasis::new(control.len()) {
+        // MOTION_PINNED * 2 >= SUPPORT and the grading is in range, so the basis always exists.
+        let basis = match BSplineBasis::graded(control.len(), knot_grading) {
             Some(b) => b,
             None => unreachable!("a motion profile always has at least 8 control points"),
         };
-        Self { basis, control }
+        Self {
+            basis,
+            control,
+            knot_grading,
+        }
     }
 
     /// A smooth rest-to-rest profile with `free_count` free control points evenly spread.
@@ -108,33 +129,45 @@ impl Motion {
     /// any number of control points (an evenly spread profile crams the acceleration into the
     /// pinned ends as the count grows).
     pub fn smoothstep(free_count: usize) -> Self {
-        let template = Self::uniform(free_count);
-        let greville = template.basis.greville();
-        let free: Vec<f64> = greville[MOTION_PINNED..greville.len() - MOTION_PINNED]
-            .iter()
-            .map(|&s| {
-                let s2 = s * s;
-                s2 * s2 * (35.0 - 84.0 * s + 70.0 * s2 - 20.0 * s2 * s)
-            })
-            .collect();
-        Self::new(&free)
+        Self::smoothstep_graded(free_count, 0.0)
     }
 
-    /// This profile re-expressed with `free_count` free control points: its values at the new
-    /// basis's Greville abscissae (Schoenberg's quasi-interpolant, exact for straight pieces).
-    /// The values of a non-decreasing λ at increasing abscissae never decrease, so the result is
-    /// a valid (monotone) profile close to this one: the start of a finer solve from a coarse one.
-    pub fn resampled(&self, free_count: usize) -> Self {
-        let greville = Self::uniform(free_count).basis.greville();
+    /// [`Self::smoothstep`] on knots graded by `knot_grading`.
+    pub fn smoothstep_graded(free_count: usize, knot_grading: f64) -> Self {
+        let smoothstep = |s: f64| {
+            let s2 = s * s;
+            s2 * s2 * (35.0 - 84.0 * s + 70.0 * s2 - 20.0 * s2 * s)
+        };
+        Self::sampled(free_count, knot_grading, smoothstep)
+    }
+
+    /// This profile re-expressed with `free_count` free control points on knots graded by
+    /// `knot_grading`: its values at the new basis's Greville abscissae (Schoenberg's
+    /// quasi-interpolant, exact for straight pieces). The values of a non-decreasing λ at
+    /// increasing abscissae never decrease, so the result is a valid (monotone) profile close to
+    /// this one: the start of a finer solve from a coarse one.
+    pub fn resampled(&self, free_count: usize, knot_grading: f64) -> Self {
+        Self::sampled(free_count, knot_grading, |s| self.derivatives(s)[0])
+    }
+
+    /// A profile whose free control points are `f` at their Greville abscissae, clamped to
+    /// `[0, 1]` and made non-decreasing (rounding can undo the order by an ulp).
+    fn sampled(free_count: usize, knot_grading: f64, f: impl Fn(f64) -> f64) -> Self {
+        let template = Self::graded(&vec![0.0; free_count], knot_grading);
+        let greville = template.basis.greville();
         let mut free: Vec<f64> = greville[MOTION_PINNED..greville.len() - MOTION_PINNED]
             .iter()
-            .map(|&s| self.derivatives(s)[0].clamp(0.0, 1.0))
+            .map(|&s| f(s).clamp(0.0, 1.0))
             .collect();
-        // Rounding can undo the order by an ulp; restore it.
         for k in 1..free.len() {
             free[k] = free[k].max(free[k - 1]);
         }
-        Self::new(&free)
+        Self::graded(&free, template.knot_grading)
+    }
+
+    /// The interior-knot grading (0 for uniform knots).
+    pub fn knot_grading(&self) -> f64 {
+        self.knot_grading
     }
 
     /// All control points, pinned ones included.
@@ -394,17 +427,49 @@ mod tests {
     #[test]
     fn resampled_motion_is_monotone_and_close() {
         let coarse = Motion::new(&[0.05, 0.7]);
-        let fine = coarse.resampled(16);
-        assert_eq!(fine.free().len(), 16);
-        assert!(fine.control().windows(2).all(|w| w[1] >= w[0]));
-        let worst = (0..=100)
-            .map(|k| {
-                let s = k as f64 / 100.0;
-                (fine.derivatives(s)[0] - coarse.derivatives(s)[0]).abs()
-            })
-            .fold(0.0_f64, f64::max);
-        assert!(worst < 0.02, "λ differs by {worst}");
-        assert!(worst > 0.0, "a different basis cannot match exactly here");
+        for grading in [0.0, 0.7] {
+            let fine = coarse.resampled(16, grading);
+            assert_eq!(fine.free().len(), 16);
+            assert_eq!(fine.knot_grading(), grading);
+            assert!(fine.control().windows(2).all(|w| w[1] >= w[0]));
+            let worst = (0..=100)
+                .map(|k| {
+                    let s = k as f64 / 100.0;
+                    (fine.derivatives(s)[0] - coarse.derivatives(s)[0]).abs()
+                })
+                .fold(0.0_f64, f64::max);
+            assert!(worst < 0.02, "λ differs by {worst} at grading {grading}");
+            assert!(worst > 0.0, "a different basis cannot match exactly here");
+        }
+    }
+
+    #[test]
+    fn graded_motion_knots_crowd_towards_the_ends_and_keep_the_pinned_ends() {
+        let m = Motion::smoothstep_graded(8, 0.7);
+        let knots = m.basis().knots();
+        let interior = &knots[SUPPORT..knots.len() - SUPPORT];
+        let widths: Vec<f64> = std::iter::once(0.0)
+            .chain(interior.iter().copied())
+            .chain(std::iter::once(1.0))
+            .collect::<Vec<_>>()
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .collect();
+        let uniform = 1.0 / widths.len() as f64;
+        assert!(widths.iter().all(|&w| w > 0.0));
+        assert!(widths[0] < 0.5 * uniform && widths[widths.len() - 1] < 0.5 * uniform);
+        assert!(widths[widths.len() / 2] > 1.5 * uniform, "{widths:?}");
+        // Symmetric about the middle.
+        for (a, b) in widths.iter().zip(widths.iter().rev()) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        let start = m.derivatives(0.0);
+        let end = m.derivatives(1.0);
+        assert!(start[..4].iter().all(|v| v.abs() < 1e-12), "{start:?}");
+        assert!((end[0] - 1.0).abs() < 1e-12 && end[1..4].iter().all(|v| v.abs() < 1e-9));
+        // Out-of-range gradings are clamped, never a panic.
+        assert_eq!(Motion::graded(&[0.5], 2.0).knot_grading(), MAX_KNOT_GRADING);
+        assert_eq!(Motion::graded(&[0.5], f64::NAN).knot_grading(), 0.0);
     }
 
     #[test]

@@ -8,6 +8,7 @@ use super::schema::{
 };
 use crate::planner::model::VehicleError;
 use crate::planner::obstacles::Obstacle;
+use crate::planner::trajectory::MAX_KNOT_GRADING;
 use crate::planner::{Path, PlanSettings, Problem, SegmentSpec, Vehicle, Workspace};
 use serde::Deserialize;
 use std::ops::Range;
@@ -109,18 +110,30 @@ pub(crate) fn build(doc: &SceneDoc, src: Source<'_>) -> Result<(Problem, PlanSet
             "equals start.position: the planner needs a displacement",
         ));
     }
-    let motion_free = match doc
-        .motion
-        .as_ref()
-        .and_then(|m| m.get_ref().control_points.as_ref())
-    {
+    let motion_doc = doc.motion.as_ref().map(|m| m.get_ref());
+    let free = match motion_doc.and_then(|m| m.control_points.as_ref()) {
         Some(n) => count(src, n, "motion.control_points", 1, MAX_CONTROL_POINTS)?,
         None => DEFAULT_MOTION_CONTROL_POINTS,
     };
+    let knot_grading = match motion_doc.and_then(|m| m.knot_grading.as_ref()) {
+        Some(g) => {
+            let v = *g.get_ref();
+            if !(0.0..=MAX_KNOT_GRADING).contains(&v) {
+                return Err(src.invalid(
+                    g.span(),
+                    "motion.knot_grading",
+                    format!("must be a number from 0 to {MAX_KNOT_GRADING}, got {v}"),
+                ));
+            }
+            v
+        }
+        None => 0.0,
+    };
+    let motion = MotionSize { free, knot_grading };
     let (samples, settings) = solver(doc.solver.as_ref(), src)?;
     let default_path = Spanned::new(0..0, PathDoc::default());
     let path = doc.path.as_ref().unwrap_or(&default_path);
-    let segments = env.segments(path, start, goal, motion_free)?;
+    let segments = env.segments(path, start, goal, motion)?;
     let problem = Problem {
         vehicle,
         workspace,
@@ -134,6 +147,13 @@ pub(crate) fn build(doc: &SceneDoc, src: Source<'_>) -> Result<(Problem, PlanSet
 }
 
 /// A count written as an integer, from `min` to `max`.
+/// The motion profile's size: free control points per segment and knot grading.
+#[derive(Debug, Clone, Copy)]
+struct MotionSize {
+    free: usize,
+    knot_grading: f64,
+}
+
 fn count(src: Source<'_>, n: &Spanned<i64>, field: &str, min: usize, max: usize) -> Result<usize> {
     let v = *n.get_ref();
     if v < min as i64 || v > max as i64 {
@@ -518,7 +538,7 @@ impl Env<'_> {
         doc: &Spanned<PathDoc>,
         start: [f64; 4],
         goal: [f64; 4],
-        motion_free: usize,
+        motion: MotionSize,
     ) -> Result<Vec<SegmentSpec>> {
         let path = doc.get_ref();
         let mode = path.mode.as_ref().map_or(PathMode::Free, |m| *m.get_ref());
@@ -537,7 +557,7 @@ impl Env<'_> {
                 if let Some(s) = &path.spline {
                     return Err(misplaced("spline", s.span(), "imposed"));
                 }
-                self.free_segment(path, start, goal, motion_free)
+                self.free_segment(path, start, goal, motion)
                     .map(|s| vec![s])
             }
             PathMode::Imposed => {
@@ -551,8 +571,8 @@ impl Env<'_> {
                     return Err(misplaced("points", p.span(), "free"));
                 }
                 match (&path.waypoints, &path.spline) {
-                    (Some(w), None) => self.polyline(w, start, goal, motion_free),
-                    (None, Some(s)) => self.spline(s, start, goal, motion_free).map(|s| vec![s]),
+                    (Some(w), None) => self.polyline(w, start, goal, motion),
+                    (None, Some(s)) => self.spline(s, start, goal, motion).map(|s| vec![s]),
                     (Some(_), Some(s)) => Err(self.src.invalid(
                         s.span(),
                         "path.spline",
@@ -573,7 +593,7 @@ impl Env<'_> {
         path: &PathDoc,
         start: [f64; 4],
         goal: [f64; 4],
-        motion_free: usize,
+        motion: MotionSize,
     ) -> Result<SegmentSpec> {
         let np = match &path.control_points {
             Some(n) => count(
@@ -625,7 +645,8 @@ impl Env<'_> {
             pinned,
             imposed: false,
             yaw_free,
-            motion_free,
+            motion_free: motion.free,
+            motion_knot_grading: motion.knot_grading,
         })
     }
 
@@ -661,7 +682,7 @@ impl Env<'_> {
         doc: &Spanned<Vec<Spanned<[f64; 3]>>>,
         start: [f64; 4],
         goal: [f64; 4],
-        motion_free: usize,
+        motion: MotionSize,
     ) -> Result<Vec<SegmentSpec>> {
         let list = doc.get_ref();
         if list.len() < 2 || list.len() > MAX_WAYPOINTS {
@@ -727,7 +748,8 @@ impl Env<'_> {
                     pinned: vec![true; LEG_CONTROL_POINTS],
                     imposed: true,
                     yaw_free: false,
-                    motion_free,
+                    motion_free: motion.free,
+                    motion_knot_grading: motion.knot_grading,
                 })
             })
             .collect()
@@ -739,7 +761,7 @@ impl Env<'_> {
         doc: &Spanned<Vec<Spanned<[f64; 4]>>>,
         start: [f64; 4],
         goal: [f64; 4],
-        motion_free: usize,
+        motion: MotionSize,
     ) -> Result<SegmentSpec> {
         let list = doc.get_ref();
         let min = MIN_PATH_CONTROL_POINTS + 2;
@@ -792,7 +814,8 @@ impl Env<'_> {
             pinned: vec![true; count],
             imposed: true,
             yaw_free: false,
-            motion_free,
+            motion_free: motion.free,
+            motion_knot_grading: motion.knot_grading,
         })
     }
 }

@@ -150,6 +150,10 @@ pub struct MotionDoc {
     /// Nm, the free motion-profile control points per segment (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_points: Option<Spanned<i64>>,
+    /// How far the interior knots crowd towards both ends, 0 (uniform, the paper's; default) to
+    /// 0.9 (end spans a tenth of the uniform width).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knot_grading: Option<Spanned<f64>>,
 }
 
 /// The kinds of obstacle.
