@@ -149,6 +149,32 @@ fn an_invalid_edit_shows_the_error_and_keeps_the_scene() {
 }
 
 #[test]
+fn the_motion_knot_grading_is_edited_in_the_side_panel() {
+    let mut harness = harness("scenes/example2.toml");
+    run_until_solved(&mut harness);
+    let t_before = duration_s(&harness);
+    harness
+        .get_by_role_and_label(Role::SpinButton, "knot grading")
+        .set_value_accesskit(0.5);
+    run_until_solved(&mut harness);
+    let doc = harness.state().document().scene().doc().clone();
+    let grading = doc
+        .motion
+        .as_ref()
+        .and_then(|m| m.get_ref().knot_grading.as_ref())
+        .map(|g| *g.get_ref());
+    assert_eq!(grading, Some(0.5));
+    let plan = harness.state().solve_state().plan.as_ref().expect("a plan");
+    assert_eq!(plan.trajectory.segments[0].motion.knot_grading(), 0.5);
+    let t_after = duration_s(&harness);
+    assert!(
+        (t_after - t_before).abs() > 1e-3,
+        "T changed: {t_before} -> {t_after}"
+    );
+    assert!(harness.state().status_text().starts_with("converged"));
+}
+
+#[test]
 fn the_viewport_renders_and_matches_its_snapshot() {
     let mut harness = harness("scenes/example2.toml");
     run_until_solved(&mut harness);
