@@ -360,8 +360,7 @@ pub fn solve_from(
             && !hessian_fresh
             && violation <= settings.feasibility_tol
         {
-            let residual = max_abs(&hessian.mul(&step.d));
-            if residual > KKT_RESIDUAL_MAX * max_abs(&c).max(f64::MIN_POSITIVE) {
+            if curvature_is_inflated(&hessian, &step.d, &c) {
                 hessian = DenseSym::scaled_identity(n, INITIAL_CURVATURE);
                 scaled_initial_hessian = false;
                 curvature_share = 1.0;
@@ -997,6 +996,12 @@ struct DenseSym {
     a: Vec<f64>,
 }
 
+/// Whether an interior QP step `d` is small only because the curvature model `B` is inflated:
+/// the Lagrangian gradient it leaves, `B d`, is not small against the objective's gradient.
+fn curvature_is_inflated(hessian: &DenseSym, d: &[f64], objective: &[f64]) -> bool {
+    max_abs(&hessian.mul(d)) > KKT_RESIDUAL_MAX * max_abs(objective).max(f64::MIN_POSITIVE)
+}
+
 /// Largest absolute entry (0 for an empty slice).
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
@@ -1155,6 +1160,20 @@ mod tests {
             (r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn inflated_curvature_is_told_from_a_stationary_point() {
+        let c = [1.0, 0.0];
+        // A huge model leaves the objective's whole gradient unbalanced at a tiny step.
+        let inflated = DenseSym::scaled_identity(2, 1e6);
+        let tiny = [-1e-6, 0.0];
+        assert!(curvature_is_inflated(&inflated, &tiny, &c));
+        // At a KKT point the rows' multipliers balance c, and the remaining step is tiny
+        // against moderate curvature.
+        let moderate = DenseSym::scaled_identity(2, 10.0);
+        assert!(!curvature_is_inflated(&moderate, &[1e-6, -2e-6], &c));
+        assert!(!curvature_is_inflated(&inflated, &[0.0, 0.0], &[0.0, 0.0]));
     }
 
     #[test]

@@ -94,7 +94,8 @@ impl Motion {
     }
 
     /// A motion profile with the given free control values on knots graded towards both ends
-    /// by `knot_grading` in `[0, 1)` (values outside are clamped into it).
+    /// by `knot_grading` (see [`BSplineBasis::graded`]); values outside
+    /// `[0, MAX_KNOT_GRADING]` are clamped into it, and NaN gives uniform knots.
     pub fn graded(free: &[f64], knot_grading: f64) -> Self {
         let knot_grading = if knot_grading.is_finite() {
             knot_grading.clamp(0.0, MAX_KNOT_GRADING)
