@@ -359,14 +359,13 @@ pub fn solve_from(
             && inside_region
             && !hessian_fresh
             && violation <= settings.feasibility_tol
+            && curvature_is_inflated(&hessian, &step.d, &c)
         {
-            if curvature_is_inflated(&hessian, &step.d, &c) {
-                hessian = DenseSym::scaled_identity(n, INITIAL_CURVATURE);
-                scaled_initial_hessian = false;
-                curvature_share = 1.0;
-                hessian_fresh = true;
-                continue;
-            }
+            hessian = DenseSym::scaled_identity(n, INITIAL_CURVATURE);
+            scaled_initial_hessian = false;
+            curvature_share = 1.0;
+            hessian_fresh = true;
+            continue;
         }
         if converged_model || step_norm < 1e-10 || stuck_infeasible {
             store_multipliers(&mut multipliers, &step.row_multipliers);
