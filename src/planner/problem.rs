@@ -86,7 +86,9 @@ pub struct SegmentSpec {
     /// Number of free motion-profile control points Nm.
     pub motion_free: usize,
     /// Interior-knot grading of the motion profile, in `[0, MAX_KNOT_GRADING]` (0: uniform
-    /// knots, as in the paper; see [`crate::planner::spline::BSplineBasis::graded`]).
+    /// knots, as in the paper; see [`crate::planner::spline::BSplineBasis::graded`]). Other
+    /// values are clamped into that range
+    /// ([`crate::planner::trajectory::effective_knot_grading`]).
     pub motion_knot_grading: f64,
 }
 

@@ -5,7 +5,7 @@ use super::limits::LimitKind;
 use super::problem::{sample_limit_values, uniform_grid, Problem, SegmentNlp, SegmentSpec};
 use super::routes;
 use super::sqp::{self, Nlp, SqpSettings, SqpStatus};
-use super::trajectory::{Motion, Path, Segment, Trajectory};
+use super::trajectory::{effective_knot_grading, Motion, Path, Segment, Trajectory};
 use super::verify::{verify, Failure, Tolerances, Verification};
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -412,7 +412,7 @@ fn structure_matches(problem: &Problem, warm: &Trajectory) -> bool {
         && warm.segments.iter().zip(&problem.segments).all(|(w, s)| {
             w.path.control().len() == s.path.control().len()
                 && w.motion.free().len() == s.motion_free
-                && w.motion.knot_grading() == s.motion_knot_grading
+                && w.motion.knot_grading() == effective_knot_grading(s.motion_knot_grading)
                 && w.duration_s.is_finite()
                 && w.duration_s > 0.0
         })
@@ -922,6 +922,49 @@ mod tests {
         assert!(hopelessly_behind(101, 6.7, Some((50, 6.3))));
         // Already shorter than the winner: it may still win.
         assert!(!hopelessly_behind(500, 6.2, Some((50, 6.3))));
+    }
+
+    #[test]
+    fn a_grading_out_of_range_still_matches_its_own_warm_start() {
+        use crate::planner::model::Vehicle;
+        use crate::planner::problem::Workspace;
+        let path = Path::straight([1.0, 1.0, 0.0, 0.0], [12.0, 6.0, 9.0, 0.0], 11);
+        let Some(path) = path else {
+            panic!("a straight path with 11 control points exists");
+        };
+        let spec = |grading: f64| SegmentSpec {
+            path: path.clone(),
+            pinned: vec![false; 11],
+            imposed: true,
+            yaw_free: true,
+            motion_free: 4,
+            motion_knot_grading: grading,
+        };
+        let problem = |grading: f64| Problem {
+            vehicle: Vehicle::default(),
+            workspace: Workspace {
+                min: [0.0; 3],
+                max: [14.0; 3],
+            },
+            obstacles: Vec::new(),
+            vehicle_radius_m: 0.3,
+            fixed_altitude_m: None,
+            segments: vec![spec(grading)],
+            samples: 20,
+        };
+        // A spec built in code may ask for more than the profile can have: the profile is
+        // clamped, and the structure check compares the clamped values.
+        for (asked, other) in [(2.0, 0.5), (f64::NAN, 0.3), (0.7, 0.69)] {
+            let warm = Trajectory {
+                vehicle: Vehicle::default(),
+                segments: vec![safe_start(&problem(asked), &spec(asked), path.clone())],
+            };
+            assert!(structure_matches(&problem(asked), &warm), "grading {asked}");
+            assert!(
+                !structure_matches(&problem(other), &warm),
+                "grading {asked} vs {other}"
+            );
+        }
     }
 
     #[test]

@@ -75,6 +75,17 @@ fn path_derivatives(b: &BasisValues, control: &[[f64; 4]]) -> [[f64; 4]; 5] {
     })
 }
 
+/// The grading a motion profile really gets for a requested `knot_grading`: clamped into
+/// `[0, MAX_KNOT_GRADING]`, and 0 (uniform knots) for NaN or an infinity. Whatever compares a
+/// requested grading with a profile's (a warm start's structure check) goes through this.
+pub fn effective_knot_grading(knot_grading: f64) -> f64 {
+    if knot_grading.is_finite() {
+        knot_grading.clamp(0.0, MAX_KNOT_GRADING)
+    } else {
+        0.0
+    }
+}
+
 /// The motion profile `λ(s)`, s = t/T ∈ [0, 1]: a clamped quintic B-spline whose first and last
 /// [`MOTION_PINNED`] control points are 0 and 1, and whose control points never decrease (so λ is
 /// monotone and λ, λ', λ'', λ''' vanish at both ends, except λ = 1 at the end).
@@ -97,11 +108,7 @@ impl Motion {
     /// by `knot_grading` (see [`BSplineBasis::graded`]); values outside
     /// `[0, MAX_KNOT_GRADING]` are clamped into it, and NaN gives uniform knots.
     pub fn graded(free: &[f64], knot_grading: f64) -> Self {
-        let knot_grading = if knot_grading.is_finite() {
-            knot_grading.clamp(0.0, MAX_KNOT_GRADING)
-        } else {
-            0.0
-        };
+        let knot_grading = effective_knot_grading(knot_grading);
         let mut control = vec![0.0; MOTION_PINNED];
         control.extend_from_slice(free);
         control.extend(std::iter::repeat_n(1.0, MOTION_PINNED));
@@ -154,16 +161,19 @@ impl Motion {
     /// A profile whose free control points are `f` at their Greville abscissae, clamped to
     /// `[0, 1]` and made non-decreasing (rounding can undo the order by an ulp).
     fn sampled(free_count: usize, knot_grading: f64, f: impl Fn(f64) -> f64) -> Self {
-        let template = Self::graded(&vec![0.0; free_count], knot_grading);
-        let greville = template.basis.greville();
-        let mut free: Vec<f64> = greville[MOTION_PINNED..greville.len() - MOTION_PINNED]
-            .iter()
-            .map(|&s| f(s).clamp(0.0, 1.0))
-            .collect();
-        for k in 1..free.len() {
-            free[k] = free[k].max(free[k - 1]);
+        // The basis is built once: its abscissae place the values, then it carries them.
+        let mut motion = Self::graded(&vec![0.0; free_count], knot_grading);
+        let greville = motion.basis.greville();
+        let interior = MOTION_PINNED..greville.len() - MOTION_PINNED;
+        let mut previous = 0.0_f64;
+        for (value, &s) in motion.control[interior.clone()]
+            .iter_mut()
+            .zip(&greville[interior])
+        {
+            previous = previous.max(f(s).clamp(0.0, 1.0));
+            *value = previous;
         }
-        Self::graded(&free, template.knot_grading)
+        motion
     }
 
     /// The interior-knot grading (0 for uniform knots).
