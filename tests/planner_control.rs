@@ -152,6 +152,38 @@ fn a_warm_start_converges_from_the_previous_solution() {
 }
 
 #[test]
+fn a_knot_grading_out_of_range_still_warm_starts_from_its_own_solution() {
+    // A spec built in code may ask for a grading the profile cannot have: the profile gets
+    // the clamped one, and the warm start's structure check must compare that, or every
+    // re-solve of such a problem starts cold.
+    for grading in [2.0, f64::NAN] {
+        let mut problem = straight_problem(6, true);
+        problem.segments[0].motion_knot_grading = grading;
+        let settings = PlanSettings::default();
+        let cold = plan(&problem, &settings, None, Control::default());
+        assert_eq!(cold.status, PlanStatus::Converged, "grading {grading}");
+        let warm = plan(
+            &problem,
+            &settings,
+            Some(&cold.trajectory),
+            Control::default(),
+        );
+        assert_eq!(warm.status, PlanStatus::Converged, "grading {grading}");
+        assert!(
+            2 * warm.iterations < cold.iterations,
+            "grading {grading}: warm {} iterations, cold {}",
+            warm.iterations,
+            cold.iterations
+        );
+        let change_s = warm.trajectory.duration_s() - cold.trajectory.duration_s();
+        assert!(
+            change_s.abs() < 1e-3,
+            "grading {grading}: T moved by {change_s}"
+        );
+    }
+}
+
+#[test]
 fn an_impossible_clearance_is_reported_infeasible_with_its_limit() {
     // An imposed line through a sphere: no motion profile can keep clear of it.
     let mut problem = straight_problem(2, true);

@@ -925,49 +925,6 @@ mod tests {
     }
 
     #[test]
-    fn a_grading_out_of_range_still_matches_its_own_warm_start() {
-        use crate::planner::model::Vehicle;
-        use crate::planner::problem::Workspace;
-        let path = Path::straight([1.0, 1.0, 0.0, 0.0], [12.0, 6.0, 9.0, 0.0], 11);
-        let Some(path) = path else {
-            panic!("a straight path with 11 control points exists");
-        };
-        let spec = |grading: f64| SegmentSpec {
-            path: path.clone(),
-            pinned: vec![false; 11],
-            imposed: true,
-            yaw_free: true,
-            motion_free: 4,
-            motion_knot_grading: grading,
-        };
-        let problem = |grading: f64| Problem {
-            vehicle: Vehicle::default(),
-            workspace: Workspace {
-                min: [0.0; 3],
-                max: [14.0; 3],
-            },
-            obstacles: Vec::new(),
-            vehicle_radius_m: 0.3,
-            fixed_altitude_m: None,
-            segments: vec![spec(grading)],
-            samples: 20,
-        };
-        // A spec built in code may ask for more than the profile can have: the profile is
-        // clamped, and the structure check compares the clamped values.
-        for (asked, other) in [(2.0, 0.5), (f64::NAN, 0.3), (0.7, 0.69)] {
-            let warm = Trajectory {
-                vehicle: Vehicle::default(),
-                segments: vec![safe_start(&problem(asked), &spec(asked), path.clone())],
-            };
-            assert!(structure_matches(&problem(asked), &warm), "grading {asked}");
-            assert!(
-                !structure_matches(&problem(other), &warm),
-                "grading {asked} vs {other}"
-            );
-        }
-    }
-
-    #[test]
     fn active_rows_follow_their_instants_to_a_refined_grid() {
         let coarse = [0.0, 0.25, 0.5, 0.75, 1.0];
         // Row 1 of sample 1, row 0 of sample 3, row 2 of sample 4 (3 rows per sample).
