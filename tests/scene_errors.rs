@@ -851,3 +851,85 @@ fn solver_continuation_size() {
     let scene = scene::parse(&text, "ok.toml").unwrap();
     assert_eq!(scene.plan_settings().coarse_motion_points, Some(1));
 }
+
+/// Values that a hand-edited scene might hold in the wrong place: non-finite, negative, zero,
+/// huge, tiny, and of the wrong type.
+const MUTATIONS: [&str; 13] = [
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "-0.0",
+    "1e308",
+    "1e-300",
+    "1000000",
+    "\"x\"",
+    "[]",
+    "{}",
+    "[1e308, 0, 0]",
+];
+
+#[test]
+fn mutated_shipped_scenes_load_or_fail_with_a_one_line_located_error() {
+    // Every line of every shipped scene deleted in turn, and every value replaced in turn by
+    // each of MUTATIONS: the loader gives a scene or a one-line error naming the file, never a
+    // panic, and a scene it gives saves to TOML that loads again.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("the scenes folder")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 9, "{files:?}");
+    let (mut checked, mut loaded) = (0, 0);
+    for file in &files {
+        let text = std::fs::read_to_string(file).expect("a shipped scene");
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let mut variants = Vec::new();
+            let mut deleted = lines.clone();
+            deleted.remove(i);
+            variants.push(("deleted".to_string(), deleted.join("\n")));
+            if let Some(eq) = line
+                .find('=')
+                .filter(|_| !line.trim_start().starts_with('#'))
+            {
+                for value in MUTATIONS {
+                    let mut changed: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+                    changed[i] = format!("{}= {value}", &line[..eq]);
+                    variants.push((format!("= {value}"), changed.join("\n")));
+                }
+            }
+            for (what, variant) in variants {
+                let place = format!("{}:{} {what}", file.display(), i + 1);
+                checked += 1;
+                let parsed = std::panic::catch_unwind(|| scene::parse(&variant, "mutated.toml"));
+                let Ok(parsed) = parsed else {
+                    panic!("{place}: the loader panicked");
+                };
+                match parsed {
+                    Ok(loaded_scene) => {
+                        loaded += 1;
+                        let saved = scene::to_toml(&loaded_scene);
+                        if let Err(e) = scene::parse(&saved, "saved.toml") {
+                            panic!("{place}: the saved scene does not load again: {e}");
+                        }
+                    }
+                    Err(e) => {
+                        let message = e.to_string();
+                        assert!(message.starts_with("mutated.toml"), "{place}: {message}");
+                        assert!(!message.contains('\n'), "{place}: {message}");
+                    }
+                }
+            }
+        }
+    }
+    // Most variants are refused; enough load (comments, values that stay valid) that the
+    // round trip is exercised too.
+    assert!(
+        checked > 2000 && loaded > 200,
+        "{checked} variants, {loaded} loaded"
+    );
+}
