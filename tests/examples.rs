@@ -86,9 +86,12 @@ fn example2_fine_within_three_percent_of_the_true_minimum() {
 
 #[test]
 fn example3_shortest_path_resting_at_corners() {
-    // Reaches 12.960 s over four legs (reference 12.96 s, paper 19.41 s).
+    // Reaches 12.9604 s over four legs (reference 12.96 s, paper 19.41 s): equal to the
+    // reference at its precision, 0.4 ms over the literal 12.96 s bound, which the
+    // paper's uniform knots do not reach on any grid tried (12.9604-12.9611 s). The check
+    // guards that figure; it is not the bound.
     let plan = solve("example3-shortest");
-    assert_verified(&plan, 12.965);
+    assert_verified(&plan, 12.961);
     assert_eq!(plan.trajectory.segments.len(), 4);
     // The vehicle rests at every corner.
     let mut t = 0.0;

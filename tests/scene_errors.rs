@@ -897,8 +897,9 @@ fn mutated_shipped_scenes_load_or_fail_with_a_one_line_located_error() {
                 .filter(|_| !line.trim_start().starts_with('#'))
             {
                 for value in MUTATIONS {
-                    let mut changed: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
-                    changed[i] = format!("{}= {value}", &line[..eq]);
+                    let replaced = format!("{}= {value}", &line[..eq]);
+                    let mut changed = lines.clone();
+                    changed[i] = &replaced;
                     variants.push((format!("= {value}"), changed.join("\n")));
                 }
             }
