@@ -29,6 +29,15 @@ fn main() {
     }
     for seg in &plan.trajectory.segments {
         println!("segment T {:.4}", seg.duration_s);
+        if std::env::var_os("DEV_CONTROL").is_some() {
+            for p in seg.path.control() {
+                println!(
+                    "  path {:8.4} {:8.4} {:8.4} yaw {:8.4}",
+                    p[0], p[1], p[2], p[3]
+                );
+            }
+            println!("  motion {:?}", seg.motion.control());
+        }
     }
 }
 

@@ -175,6 +175,52 @@ fn the_motion_knot_grading_is_edited_in_the_side_panel() {
 }
 
 #[test]
+fn vehicle_limits_are_edited_in_the_side_panel_and_an_impossible_one_is_refused() {
+    let mut harness = harness("scenes/example2.toml");
+    run_until_solved(&mut harness);
+    let t_before = duration_s(&harness);
+    harness.get_by_label("vehicle and limits").click();
+    harness.step();
+    // Slower rotors: the same path takes longer.
+    harness
+        .get_by_role_and_label(Role::SpinButton, "rotor speed max")
+        .set_value_accesskit(170.0);
+    run_until_solved(&mut harness);
+    let vehicle = harness.state().document().scene().problem().vehicle;
+    assert_eq!(vehicle.rotor_speed_max_radps, 170.0);
+    let t_slower = duration_s(&harness);
+    assert!(t_slower > t_before + 1e-3, "T {t_before} -> {t_slower}");
+    assert!(harness.state().status_text().starts_with("converged"));
+    // An angle is edited in degrees.
+    harness
+        .get_by_role_and_label(Role::SpinButton, "pitch max")
+        .set_value_accesskit(12.0);
+    run_until_solved(&mut harness);
+    let vehicle = harness.state().document().scene().problem().vehicle;
+    assert!((vehicle.pitch_max_rad - 12f64.to_radians()).abs() < 1e-12);
+    // Hover needs 160.8 rad/s: a lower limit is refused with the scene check's error, and
+    // the last valid scene stays planned.
+    harness
+        .get_by_role_and_label(Role::SpinButton, "rotor speed max")
+        .set_value_accesskit(150.0);
+    harness.step();
+    harness.step();
+    // The draft's lines are those of no file: the error names the field alone.
+    harness.get_by_label_contains("error: vehicle.rotor_speed_max_radps: the vehicle cannot hover");
+    let vehicle = harness.state().document().scene().problem().vehicle;
+    assert_eq!(vehicle.rotor_speed_max_radps, 170.0);
+    assert!(!harness.state().is_solving());
+    // Undo goes back through the valid edits.
+    harness.state_mut().undo();
+    harness.state_mut().undo();
+    run_until_solved(&mut harness);
+    let vehicle = harness.state().document().scene().problem().vehicle;
+    assert_eq!(vehicle.rotor_speed_max_radps, 180.0);
+    let t_back = duration_s(&harness);
+    assert!((t_back - t_before).abs() < 1e-3, "T {t_before} -> {t_back}");
+}
+
+#[test]
 fn the_viewport_renders_and_matches_its_snapshot() {
     let mut harness = harness("scenes/example2.toml");
     run_until_solved(&mut harness);

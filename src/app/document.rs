@@ -102,7 +102,7 @@ impl Document {
                 true
             }
             Err(e) => {
-                self.error = Some(e.to_string());
+                self.error = Some(e.without_location());
                 false
             }
         }
@@ -136,7 +136,7 @@ impl Document {
                 true
             }
             Err(e) => {
-                self.error = Some(e.to_string());
+                self.error = Some(e.without_location());
                 false
             }
         }
@@ -203,7 +203,7 @@ impl Document {
                 true
             }
             Err(e) => {
-                self.error = Some(e.to_string());
+                self.error = Some(e.without_location());
                 false
             }
         }

@@ -15,6 +15,7 @@ mod plots;
 pub mod recent;
 mod scene_panel;
 mod solve_state;
+mod vehicle_panel;
 mod viewport;
 pub mod worker;
 

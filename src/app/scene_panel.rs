@@ -6,6 +6,7 @@ use super::document::{
 };
 use super::edits::set_box_size;
 use super::picking::Pick;
+use super::vehicle_panel::vehicle_ui;
 use crate::planner::trajectory::MAX_KNOT_GRADING;
 use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc, ShapeKind};
 use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS};
@@ -18,21 +19,26 @@ const POSITION_SPEED: f64 = 0.02;
 /// Drag speed of angles (rad per point dragged).
 const ANGLE_SPEED: f64 = 0.005;
 
-/// A `DragValue` whose accessible name is `name` (so tests and screen readers find it).
-fn number_ui(ui: &mut egui::Ui, name: &str, value: &mut f64, speed: f64) -> bool {
-    let response = ui
-        .add(egui::DragValue::new(value).speed(speed).max_decimals(3))
-        .on_hover_text(name);
-    let current = *value;
+/// Gives a number widget's `response` the accessible name `name` (so tests and screen readers
+/// find it) and that name as its hover text.
+pub(super) fn named(response: egui::Response, name: &str, value: f64) -> egui::Response {
+    let response = response.on_hover_text(name);
     response.widget_info(|| {
-        let mut info = egui::WidgetInfo::drag_value(true, current);
+        let mut info = egui::WidgetInfo::drag_value(true, value);
         info.label = Some(name.to_owned());
         info
     });
-    response.changed()
+    response
 }
 
-fn vec3_ui(ui: &mut egui::Ui, name: &str, v: &mut [f64; 3]) -> bool {
+/// A `DragValue` named `name` (see [`named`]).
+fn number_ui(ui: &mut egui::Ui, name: &str, value: &mut f64, speed: f64) -> bool {
+    let response = ui.add(egui::DragValue::new(value).speed(speed).max_decimals(3));
+    named(response, name, *value).changed()
+}
+
+/// Three number fields named `{name} x`, `{name} y` and `{name} z`.
+pub(super) fn vec3_ui(ui: &mut egui::Ui, name: &str, v: &mut [f64; 3]) -> bool {
     let mut changed = false;
     for (c, axis) in ["x", "y", "z"].iter().enumerate() {
         changed |= number_ui(ui, &format!("{name} {axis}"), &mut v[c], POSITION_SPEED);
@@ -93,6 +99,7 @@ pub fn scene_ui(
                 changed |= obstacle_ui(ui, i, obstacle.get_mut(), selection);
             }
         });
+    changed |= vehicle_ui(ui, doc);
     changed
 }
 

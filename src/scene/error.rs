@@ -83,6 +83,21 @@ impl SceneError {
             | SceneError::Invalid { field, .. } => Some(field),
         }
     }
+
+    /// `FIELD: what is wrong`, without the location: for a scene edited in memory, whose lines
+    /// are those of no file.
+    pub fn without_location(&self) -> String {
+        match self {
+            SceneError::Read { .. } => self.to_string(),
+            SceneError::Syntax { field, message, .. } => {
+                format!("{field}: invalid TOML: {message}")
+            }
+            SceneError::Schema { field, message, .. }
+            | SceneError::Invalid { field, message, .. } => {
+                format!("{field}: {message}")
+            }
+        }
+    }
 }
 
 /// The text of a scene and its name, to turn byte offsets into locations.
@@ -133,6 +148,23 @@ pub(crate) fn one_line(message: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_edited_scene_error_names_the_field_without_a_location() {
+        let source = Source {
+            name: "a.toml",
+            text: "[vehicle]\nmass_kg = -1.0\n",
+        };
+        let error = source.invalid(20..24, "vehicle.mass_kg", "must be positive");
+        assert_eq!(
+            error.to_string(),
+            "a.toml:2:11: vehicle.mass_kg: must be positive"
+        );
+        assert_eq!(
+            error.without_location(),
+            "vehicle.mass_kg: must be positive"
+        );
+    }
 
     #[test]
     fn offsets_map_to_lines_and_character_columns() {
