@@ -198,6 +198,13 @@ fn vehicle_limits_are_edited_in_the_side_panel_and_an_impossible_one_is_refused(
     run_until_solved(&mut harness);
     let vehicle = harness.state().document().scene().problem().vehicle;
     assert!((vehicle.pitch_max_rad - 12f64.to_radians()).abs() < 1e-12);
+    // The sample count sits with the spline sizes.
+    harness
+        .get_by_role_and_label(Role::SpinButton, "samples")
+        .set_value_accesskit(45.0);
+    run_until_solved(&mut harness);
+    assert_eq!(harness.state().document().scene().problem().samples, 45);
+    assert!(harness.state().status_text().starts_with("converged"));
     // Hover needs 160.8 rad/s: a lower limit is refused with the scene check's error, and
     // the last valid scene stays planned.
     harness

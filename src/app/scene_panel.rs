@@ -8,13 +8,19 @@ use super::edits::set_box_size;
 use super::picking::Pick;
 use super::vehicle_panel::vehicle_ui;
 use crate::planner::trajectory::MAX_KNOT_GRADING;
-use crate::scene::schema::{MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc, ShapeKind};
-use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS};
+use crate::scene::schema::{
+    MotionDoc, ObstacleDoc, PathMode, PoseDoc, SceneDoc, ShapeKind, SolverDoc,
+};
+use crate::scene::{DEFAULT_MOTION_CONTROL_POINTS, DEFAULT_PATH_CONTROL_POINTS, DEFAULT_SAMPLES};
 use eframe::egui;
 use toml::Spanned;
 
 /// Drag speed of positions (m per point dragged).
 const POSITION_SPEED: f64 = 0.02;
+
+/// Most constraint samples the side panel offers (a scene file may set up to
+/// [`crate::scene::MAX_SAMPLES`]): beyond it a re-plan takes seconds.
+const MAX_EDITED_SAMPLES: i64 = 1000;
 
 /// Drag speed of angles (rad per point dragged).
 const ANGLE_SPEED: f64 = 0.005;
@@ -130,7 +136,12 @@ fn path_ui(
             let label = ui.label("Np");
             let mut n = free_count;
             if ui
-                .add(egui::DragValue::new(&mut n).range(1..=60))
+                .add(
+                    // A file may hold more: shown as it is, clamped only when edited.
+                    egui::DragValue::new(&mut n)
+                        .range(1..=60)
+                        .clamp_existing_to_range(false),
+                )
                 .labelled_by(label.id)
                 .changed()
             {
@@ -150,7 +161,12 @@ fn path_ui(
             .as_ref()
             .map_or(DEFAULT_MOTION_CONTROL_POINTS as i64, |n| *n.get_ref());
         if ui
-            .add(egui::DragValue::new(&mut n).range(1..=60))
+            .add(
+                // A file may hold more: shown as it is, clamped only when edited.
+                egui::DragValue::new(&mut n)
+                    .range(1..=60)
+                    .clamp_existing_to_range(false),
+            )
             .labelled_by(label.id)
             .changed()
         {
@@ -173,6 +189,30 @@ fn path_ui(
             .changed()
         {
             motion.knot_grading = Some(spanned(g));
+            changed = true;
+        }
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("samples");
+        let mut n = doc
+            .solver
+            .as_ref()
+            .and_then(|s| s.get_ref().samples.as_ref())
+            .map_or(DEFAULT_SAMPLES as i64, |n| *n.get_ref());
+        if ui
+            .add(
+                egui::DragValue::new(&mut n)
+                    .range(2..=MAX_EDITED_SAMPLES)
+                    .clamp_existing_to_range(false),
+            )
+            .labelled_by(label.id)
+            .on_hover_text("constraint samples per leg on the optimisation grid")
+            .changed()
+        {
+            doc.solver
+                .get_or_insert_with(|| spanned(SolverDoc::default()))
+                .get_mut()
+                .samples = Some(spanned(n));
             changed = true;
         }
     });

@@ -233,7 +233,7 @@ pub struct SolverDoc {
     /// Dense check on this many times the grid's samples (default 10, at least 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify_factor: Option<Spanned<i64>>,
-    /// Most grid refinements where the dense check fails (default 4).
+    /// Most grid refinements where the dense check fails (default 16).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_refinements: Option<Spanned<i64>>,
     /// Solve first with this many free motion control points, then the full Nm from there.
