@@ -109,6 +109,33 @@ pub fn scene_ui(
     changed
 }
 
+/// A labelled integer field. A value from a file outside `range` is shown as it is and clamped
+/// only when edited.
+fn count_ui(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut i64,
+    range: std::ops::RangeInclusive<i64>,
+    hover: Option<&str>,
+) -> bool {
+    ui.horizontal(|ui| {
+        let label = ui.label(label);
+        let response = ui
+            .add(
+                egui::DragValue::new(value)
+                    .range(range)
+                    .clamp_existing_to_range(false),
+            )
+            .labelled_by(label.id);
+        match hover {
+            Some(text) => response.on_hover_text(text),
+            None => response,
+        }
+        .changed()
+    })
+    .inner
+}
+
 fn path_ui(
     ui: &mut egui::Ui,
     doc: &mut SceneDoc,
@@ -132,48 +159,24 @@ fn path_ui(
         }
     });
     if mode == PathMode::Free {
-        ui.horizontal(|ui| {
-            let label = ui.label("Np");
-            let mut n = free_count;
-            if ui
-                .add(
-                    // A file may hold more: shown as it is, clamped only when edited.
-                    egui::DragValue::new(&mut n)
-                        .range(1..=60)
-                        .clamp_existing_to_range(false),
-                )
-                .labelled_by(label.id)
-                .changed()
-            {
-                set_free_count(doc, n);
-                changed = true;
-            }
-        });
+        let mut n = free_count;
+        if count_ui(ui, "Np", &mut n, 1..=60, None) {
+            set_free_count(doc, n);
+            changed = true;
+        }
     }
     let motion = doc
         .motion
         .get_or_insert_with(|| spanned(MotionDoc::default()))
         .get_mut();
-    ui.horizontal(|ui| {
-        let label = ui.label("Nm");
-        let mut n = motion
-            .control_points
-            .as_ref()
-            .map_or(DEFAULT_MOTION_CONTROL_POINTS as i64, |n| *n.get_ref());
-        if ui
-            .add(
-                // A file may hold more: shown as it is, clamped only when edited.
-                egui::DragValue::new(&mut n)
-                    .range(1..=60)
-                    .clamp_existing_to_range(false),
-            )
-            .labelled_by(label.id)
-            .changed()
-        {
-            motion.control_points = Some(spanned(n));
-            changed = true;
-        }
-    });
+    let mut n = motion
+        .control_points
+        .as_ref()
+        .map_or(DEFAULT_MOTION_CONTROL_POINTS as i64, |n| *n.get_ref());
+    if count_ui(ui, "Nm", &mut n, 1..=60, None) {
+        motion.control_points = Some(spanned(n));
+        changed = true;
+    }
     ui.horizontal(|ui| {
         let label = ui.label("knot grading");
         let mut g = motion.knot_grading.as_ref().map_or(0.0, |g| *g.get_ref());
@@ -192,30 +195,19 @@ fn path_ui(
             changed = true;
         }
     });
-    ui.horizontal(|ui| {
-        let label = ui.label("samples");
-        let mut n = doc
-            .solver
-            .as_ref()
-            .and_then(|s| s.get_ref().samples.as_ref())
-            .map_or(DEFAULT_SAMPLES as i64, |n| *n.get_ref());
-        if ui
-            .add(
-                egui::DragValue::new(&mut n)
-                    .range(2..=MAX_EDITED_SAMPLES)
-                    .clamp_existing_to_range(false),
-            )
-            .labelled_by(label.id)
-            .on_hover_text("constraint samples per leg on the optimisation grid")
-            .changed()
-        {
-            doc.solver
-                .get_or_insert_with(|| spanned(SolverDoc::default()))
-                .get_mut()
-                .samples = Some(spanned(n));
-            changed = true;
-        }
-    });
+    let mut n = doc
+        .solver
+        .as_ref()
+        .and_then(|s| s.get_ref().samples.as_ref())
+        .map_or(DEFAULT_SAMPLES as i64, |n| *n.get_ref());
+    let hover = "constraint samples per leg on the optimisation grid";
+    if count_ui(ui, "samples", &mut n, 2..=MAX_EDITED_SAMPLES, Some(hover)) {
+        doc.solver
+            .get_or_insert_with(|| spanned(SolverDoc::default()))
+            .get_mut()
+            .samples = Some(spanned(n));
+        changed = true;
+    }
     if mode != PathMode::Free {
         return changed;
     }

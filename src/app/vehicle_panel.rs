@@ -151,18 +151,16 @@ pub fn vehicle_ui(ui: &mut egui::Ui, doc: &mut SceneDoc) -> bool {
                             ui.end_row();
                         }
                         ui.label(format!("{} ({})", field.label, field.unit));
-                        let si = vehicle_value(doc, field.key);
-                        let degrees = field.is_angle();
-                        let mut shown = if degrees { si.to_degrees() } else { si };
-                        let typical = default_value(field.key).unwrap_or(1.0);
-                        let typical = if degrees {
-                            typical.to_degrees()
+                        // Shown units per SI unit.
+                        let scale = if field.is_angle() {
+                            1f64.to_degrees()
                         } else {
-                            typical
+                            1.0
                         };
+                        let mut shown = vehicle_value(doc, field.key) * scale;
+                        let typical = default_value(field.key).unwrap_or(1.0) * scale;
                         if magnitude_ui(ui, field.label, &mut shown, typical) {
-                            let value = if degrees { shown.to_radians() } else { shown };
-                            set_vehicle_value(doc, field.key, value);
+                            set_vehicle_value(doc, field.key, shown / scale);
                             changed = true;
                         }
                         ui.end_row();
