@@ -1,14 +1,10 @@
 //! Developer tool: solve a scene file and print a summary with rotor speeds along the way.
+mod common;
+
 use quadplan::planner::*;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let scene = match quadplan::scene::load(&args[1]) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
+    let scene = common::load_or_exit(args.get(1).map_or("scenes/example1.toml", String::as_str));
     let settings = scene.plan_settings().clone();
     let plan = plan(scene.problem(), &settings, None, Control::default());
     println!(

@@ -4,6 +4,8 @@
 //! with control point 5 moved 0.5 m in x and pinned, warm from the solution, and prints the time
 //! to the first streamed iterate and to the verified result. Usage:
 //! `cargo run --release --example drag_latency -- scenes/example1.toml`
+mod common;
+
 use quadplan::app::{Worker, WorkerEvent};
 use quadplan::planner::{plan, Control, Path};
 use std::time::{Duration, Instant};
@@ -12,13 +14,7 @@ fn main() {
     let file = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "scenes/example1.toml".into());
-    let scene = match quadplan::scene::load(&file) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
+    let scene = common::load_or_exit(&file);
     let settings = scene.plan_settings().clone();
     let solved = plan(scene.problem(), &settings, None, Control::default()).trajectory;
     let mut worker = Worker::new(None);

@@ -1,6 +1,6 @@
 //! Renders the synthetic example scenes to PNG files with the off-screen renderer.
 //!
-//! `cargo run --release --example demo -- [OUT.png] [WIDTHxHEIGHT]` writes OUT.png (like the
+//! `cargo run --release --example render_demo -- [OUT.png] [WIDTHxHEIGHT]` writes OUT.png (like the
 //! project's example 3) and OUT-example1.png (like example 1); default `demo.png`, 1280x720.
 
 use std::path::PathBuf;

@@ -4,6 +4,8 @@
 //! point by ±0.5 m along each axis (pinning it, as the editor does on a drag), and prints the
 //! mean and worst solve time, the iterations and how many did not converge. Usage:
 //! `cargo run --release --example warm_sweep -- scenes/example1.toml [-v]`
+mod common;
+
 use quadplan::planner::*;
 use std::time::Duration;
 
@@ -11,13 +13,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let file = args.get(1).map_or("scenes/example1.toml", String::as_str);
     let verbose = args.iter().any(|a| a == "-v");
-    let scene = match quadplan::scene::load(file) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
+    let scene = common::load_or_exit(file);
     let mut settings = scene.plan_settings().clone();
     settings.parallel = false;
     let problem = scene.problem().clone();
