@@ -164,6 +164,9 @@ fn rotate_columns(j: &mut [f64], n: usize, k: usize, c: f64, s: f64) {
 
 /// Most constraint additions and drops, per variable and constraint.
 const MAX_STEPS_PER_CONSTRAINT: usize = 3;
+/// Smallest factor by which a row's scaled feasibility tolerance is tightened for its own units
+/// (see `thresholds` in [`solve_portable`]).
+const ROW_TOLERANCE_FLOOR: f64 = 1e-4;
 
 /// The constraints active at a solution, as indices of the QP: rows of `G x ≤ h`, and variables
 /// at their upper or lower bound. A solve may start from a guess of them.
@@ -297,6 +300,17 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
         )
         .fold(1.0_f64, |a, v| a.max(v.abs()));
     let tolerance = 1e-10 * rhs_norm;
+    // A row scaled down by a large coefficient would hold to `tolerance` in scaled units while
+    // missing its own limit by far more (a rotor row at the end of a graded profile has
+    // coefficients near 1e5): rows are held to the tolerance in the units they were given,
+    // down to a floor that round-off in the scaled slacks cannot reach.
+    let thresholds: Vec<f64> = constraints
+        .iter()
+        .map(|&c| match c {
+            Constraint::Row(i) => tolerance * row_scale[i].clamp(ROW_TOLERANCE_FLOOR, 1.0),
+            _ => tolerance,
+        })
+        .collect();
 
     let mut x = vec![0.0; n];
     let mut multipliers: Vec<(Constraint, f64)> = Vec::new();
@@ -338,10 +352,18 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             &mut j,
             &mut x,
             &mut multipliers,
-            tolerance,
+            &thresholds,
             MAX_STEPS_PER_CONSTRAINT * (n + constraints.len()),
         )?;
-        check(&problem, &p, &q, &x, &multipliers, &constraints, tolerance)?;
+        check(
+            &problem,
+            &p,
+            &q,
+            &x,
+            &multipliers,
+            &constraints,
+            &thresholds,
+        )?;
     } else if constraints
         .iter()
         .any(|&c| problem.slack(c, &x) < -tolerance)
@@ -482,7 +504,7 @@ fn dual_active_set(
     j: &mut [f64],
     x: &mut [f64],
     multipliers: &mut Vec<(Constraint, f64)>,
-    tolerance: f64,
+    thresholds: &[f64],
     max_steps: usize,
 ) -> Result<usize, QpError> {
     let n = problem.n;
@@ -541,13 +563,13 @@ fn dual_active_set(
             problem.row_slacks(x, &mut row_slack);
             stale = false;
         }
-        let mut worst = (usize::MAX, -tolerance);
+        let mut worst = (usize::MAX, 0.0);
         for (index, &c) in constraints.iter().enumerate() {
             if is_active[index] {
                 continue;
             }
             let s = slack_of(c, x, &row_slack);
-            if s < worst.1 {
+            if s < -thresholds[index] && s < worst.1 {
                 worst = (index, s);
             }
         }
@@ -640,7 +662,7 @@ fn check(
     x: &[f64],
     multipliers: &[(Constraint, f64)],
     constraints: &[Constraint],
-    tolerance: f64,
+    thresholds: &[f64],
 ) -> Result<(), QpError> {
     let n = problem.n;
     if x.iter().any(|v| !v.is_finite()) {
@@ -648,7 +670,8 @@ fn check(
     }
     if constraints
         .iter()
-        .any(|&c| problem.slack(c, x) < -10.0 * tolerance)
+        .zip(thresholds)
+        .any(|(&c, &t)| problem.slack(c, x) < -10.0 * t)
     {
         return Err(QpError::NotConverged);
     }
@@ -810,6 +833,28 @@ mod tests {
         let z = &s.row_multipliers;
         assert!((z[0] + 2.0 * z[1] - 3.0).abs() < 1e-10, "{z:?}");
         assert!(z.iter().all(|&v| v >= 0.0));
+    }
+
+    #[test]
+    fn a_row_with_large_coefficients_holds_in_its_own_units() {
+        // min ½x² − x (minimiser x = 1) with 1e7·x ≤ 1e7 − 1e-4: the row misses its limit by
+        // 1e-4 at x = 1, which is only 1e-11 once the row is scaled to a unit coefficient, under
+        // the scaled tolerance. The SQP's rotor rows at the end of a graded profile look like
+        // this, and a QP that let them off ended a solve as "infeasible" with the trust region
+        // shrunk to nothing.
+        let qp = Qp {
+            hessian: &[1.0],
+            linear: &[-1.0],
+            rows: &[1e7],
+            rhs: &[1e7 - 1e-4],
+            lower: &[f64::NEG_INFINITY],
+            upper: &[f64::INFINITY],
+        };
+        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+        let residual = 1e7 * s.x[0] - (1e7 - 1e-4);
+        assert!(residual <= 1e-9, "row missed by {residual:e}");
+        assert_eq!(active.rows, vec![0]);
+        assert!((s.row_multipliers[0] * 1e7 - 1e-11).abs() < 1e-12, "{s:?}");
     }
 
     #[test]
