@@ -364,12 +364,9 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             &constraints,
             &thresholds,
         )?;
-    } else if constraints
-        .iter()
-        .any(|&c| problem.slack(c, &x) < -tolerance)
-    {
-        return Err(QpError::Infeasible);
     }
+    // With every variable fixed (n = 0) there is nothing left to check: a row has no free
+    // coefficient then, so it was settled by its sign above, and no bound is a constraint.
 
     for (&j, &v) in free.iter().zip(&x) {
         x_all[j] = v;
@@ -833,6 +830,26 @@ mod tests {
         let z = &s.row_multipliers;
         assert!((z[0] + 2.0 * z[1] - 3.0).abs() < 1e-10, "{z:?}");
         assert!(z.iter().all(|&v| v >= 0.0));
+    }
+
+    #[test]
+    fn every_variable_fixed_is_decided_by_the_rows_at_the_fixed_point() {
+        // x = 1 and y = 2 fixed; x + y ≤ h holds for h = 3 and fails for h = 2.9.
+        let qp = |rhs: &'static [f64]| Qp {
+            hessian: &[1.0, 0.0, 0.0, 1.0],
+            linear: &[0.0, 0.0],
+            rows: &[1.0, 1.0],
+            rhs,
+            lower: &[1.0, 2.0],
+            upper: &[1.0, 2.0],
+        };
+        let (s, active) = solve(&qp(&[3.0]), &ActiveSet::default()).expect("feasible");
+        assert_eq!(s.x, vec![1.0, 2.0]);
+        assert!(active.rows.is_empty() && s.row_multipliers == vec![0.0]);
+        assert!(matches!(
+            solve(&qp(&[2.9]), &ActiveSet::default()),
+            Err(QpError::Infeasible)
+        ));
     }
 
     #[test]
