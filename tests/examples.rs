@@ -4,7 +4,7 @@
 //! The bounds are the acceptance figures; the comments give what this planner reaches.
 
 use quadplan::planner::limits::LimitKind;
-use quadplan::planner::{plan, Control, Plan, PlanStatus};
+use quadplan::planner::{plan, Control, Plan, PlanSettings, PlanStatus};
 
 fn solve(scene: &str) -> Plan {
     let path = format!("{}/scenes/{scene}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -67,6 +67,28 @@ fn example1_free_path_paper_sizes() {
         .binding
         .iter()
         .any(|l| matches!(l, LimitKind::RotorSpeedMax { .. })));
+}
+
+#[test]
+fn example1_with_bowed_starts_holds_its_figure_at_other_sample_counts() {
+    // From the straight line (the default start), 62 and 80 samples reach the other local
+    // optimum, 5.9548 s; from the line bowed to either side both reach 5.9326 s.
+    let path = format!("{}/scenes/example1.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = match quadplan::scene::load(&path) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let settings = PlanSettings {
+        bowed_starts: true,
+        ..scene.plan_settings().clone()
+    };
+    for samples in [62, 80] {
+        let mut problem = scene.problem().clone();
+        problem.samples = samples;
+        let plan = plan(&problem, &settings, None, Control::default());
+        assert_eq!(plan.routes_tried, 2);
+        assert_verified(&plan, 5.95);
+    }
 }
 
 #[test]
@@ -136,7 +158,7 @@ fn torque_limit_binds_when_lowered() {
 #[test]
 fn example1_fine_converges_and_improves_on_the_paper_sizes() {
     // True minimum 5.288 s; reaches 5.568 s (+5.3 %) on motion knots graded 0.7 (5.775 s on
-    // uniform knots). The 3 % target is not met yet.
+    // uniform knots; 5.565 s with bowed starts). The 3 % target is not met yet.
     let plan = solve("example1-fine");
     assert_verified(&plan, 5.60);
 }

@@ -852,6 +852,23 @@ fn solver_continuation_size() {
     assert_eq!(scene.plan_settings().coarse_motion_points, Some(1));
 }
 
+#[test]
+fn solver_bowed_starts_is_a_bool() {
+    let text = edit(BASE, "samples = 30", "samples = 30\nbowed_starts = 1");
+    refused(
+        "bowed starts",
+        &text,
+        line_of(&text, "bowed_starts"),
+        "solver.bowed_starts",
+        "invalid type",
+    );
+    let plain = scene::parse(BASE, "ok.toml").unwrap();
+    assert!(!plain.plan_settings().bowed_starts);
+    let text = edit(BASE, "samples = 30", "samples = 30\nbowed_starts = true");
+    let scene = scene::parse(&text, "ok.toml").unwrap();
+    assert!(scene.plan_settings().bowed_starts);
+}
+
 /// Values that a hand-edited scene might hold in the wrong place: non-finite, negative, zero,
 /// huge, tiny, and of the wrong type.
 const MUTATIONS: [&str; 13] = [

@@ -1,10 +1,14 @@
-//! Topologically distinct initial routes around obstacles.
+//! Distinct initial routes: around obstacles, and to either side of the straight line.
 //!
 //! A local optimizer started from the straight line finds the optimum of the corridor it starts
 //! in. To find the better corridor, the planner starts from several routes: shortest paths in the
 //! visibility graph of the obstacles' footprints (inflated by the vehicle radius and a margin),
 //! enumerated in order of length (Yen's k shortest paths) and kept only when they pass the
 //! obstacles differently (a crossing signature per obstacle).
+//!
+//! Without obstacles a free path still has more than one local optimum, and the straight line
+//! can sit on the watershed between them; on request the planner then starts from the line
+//! bowed to either side instead ([`bowed_paths`], `PlanSettings::bowed_starts`).
 
 use super::obstacles::Obstacle;
 use super::problem::{Problem, SegmentSpec};
@@ -255,6 +259,64 @@ fn yen_k_shortest(
     found
 }
 
+/// Share of the chord's length by which [`bowed_paths`] bows the straight line at its middle.
+pub const BOW_FRACTION: f64 = 0.05;
+
+/// For a free path that starts as the straight line from start to goal: that line bowed
+/// sideways, once to each side, by [`BOW_FRACTION`] of its length at the middle (a half sine
+/// over the control points), horizontally and perpendicular to the chord (along x for a
+/// vertical chord). Pinned control points and yaw stay as they are, and every point stays in
+/// the workspace. Empty for any other path (an imposed one, or a user's own initial guess).
+///
+/// Why: the straight line can lie on the watershed between two local optima, so that which one
+/// the SQP reaches turns on details such as the sample count. Example 1 (no obstacles) reaches
+/// 5.9326 s or 5.9548 s from the straight line depending on the sample count alone (the worse
+/// at 50, 55, 62, 65 and 80 samples, the better at 58, 60 and 70), and 5.9326 s at every one
+/// of those counts from the better of the two bowed lines.
+pub fn bowed_paths(problem: &Problem, spec: &SegmentSpec) -> Vec<Path> {
+    let control = spec.path.control();
+    let count = control.len();
+    let (start, goal) = (control[0], control[count - 1]);
+    let has_free_points = (1..count - 1).any(|i| spec.pinned.get(i) != Some(&true));
+    let Some(straight) = Path::straight(start, goal, count) else {
+        return Vec::new();
+    };
+    let is_straight = straight
+        .control()
+        .iter()
+        .zip(control)
+        .all(|(a, b)| (0..4).all(|c| (a[c] - b[c]).abs() <= 1e-9 * (1.0 + a[c].abs())));
+    if spec.imposed || !has_free_points || !is_straight {
+        return Vec::new();
+    }
+    let chord: [f64; 3] = std::array::from_fn(|c| goal[c] - start[c]);
+    let length = chord.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let horizontal = chord[0].hypot(chord[1]);
+    let side = if horizontal > 1e-9 * (1.0 + length) {
+        [-chord[1] / horizontal, chord[0] / horizontal, 0.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let ws = problem.workspace;
+    [1.0, -1.0]
+        .iter()
+        .filter_map(|&sign| {
+            let mut path = spec.path.clone();
+            for (i, point) in path.control_mut().iter_mut().enumerate() {
+                if i == 0 || i + 1 == count || spec.pinned.get(i) == Some(&true) {
+                    continue;
+                }
+                let u = i as f64 / (count - 1) as f64;
+                let offset = sign * BOW_FRACTION * length * (std::f64::consts::PI * u).sin();
+                for c in 0..3 {
+                    point[c] = (point[c] + side[c] * offset).clamp(ws.min[c], ws.max[c]);
+                }
+            }
+            (path != spec.path).then_some(path)
+        })
+        .collect()
+}
+
 /// Control points spread along the polyline by arc length at the Greville abscissae, height and
 /// yaw interpolated between the end points.
 fn polyline_to_spline(
@@ -327,6 +389,92 @@ mod tests {
         let paths = yen_k_shortest(&adj, 0, 1, 5);
         let costs: Vec<f64> = paths.iter().map(|p| p.0).collect();
         assert_eq!(costs[..3], [2.0, 2.5, 6.0]);
+    }
+
+    fn free_line(count: usize) -> (Problem, SegmentSpec) {
+        let path = Path::straight([1.0, 1.0, 0.0, 0.0], [12.0, 6.0, 9.0, 0.0], count).unwrap();
+        let spec = SegmentSpec {
+            path,
+            pinned: vec![false; count],
+            imposed: false,
+            yaw_free: true,
+            motion_free: 2,
+            motion_knot_grading: 0.0,
+        };
+        let problem = Problem {
+            vehicle: crate::planner::model::Vehicle::default(),
+            workspace: crate::planner::problem::Workspace {
+                min: [0.0; 3],
+                max: [14.0; 3],
+            },
+            obstacles: Vec::new(),
+            vehicle_radius_m: 0.3,
+            fixed_altitude_m: None,
+            segments: vec![spec.clone()],
+            samples: 60,
+        };
+        (problem, spec)
+    }
+
+    #[test]
+    fn the_straight_line_is_bowed_to_both_sides_by_the_share_of_its_length() {
+        let (problem, mut spec) = free_line(11);
+        spec.pinned[3] = true;
+        let bowed = bowed_paths(&problem, &spec);
+        assert_eq!(bowed.len(), 2);
+        let line = spec.path.control();
+        let chord = [11.0, 5.0, 9.0];
+        let length = (121.0_f64 + 25.0 + 81.0).sqrt();
+        let side = [-5.0 / 146.0_f64.sqrt(), 11.0 / 146.0_f64.sqrt(), 0.0];
+        for (path, sign) in bowed.iter().zip([1.0, -1.0]) {
+            for (i, (p, q)) in path.control().iter().zip(line).enumerate() {
+                let d: [f64; 4] = std::array::from_fn(|c| p[c] - q[c]);
+                // Yaw, the end points and the pinned point stay; the others move sideways only.
+                assert_eq!(d[3], 0.0);
+                if i == 0 || i == 10 || i == 3 {
+                    assert_eq!(d, [0.0; 4], "point {i}");
+                    continue;
+                }
+                let along: f64 = (0..3).map(|c| d[c] * chord[c]).sum();
+                assert!(along.abs() < 1e-12, "point {i} moved along the chord");
+                let expected =
+                    sign * BOW_FRACTION * length * (std::f64::consts::PI * i as f64 / 10.0).sin();
+                let sideways: f64 = (0..3).map(|c| d[c] * side[c]).sum();
+                assert!((sideways - expected).abs() < 1e-12, "point {i}: {sideways}");
+            }
+        }
+    }
+
+    #[test]
+    fn only_a_free_straight_line_is_bowed() {
+        let (problem, spec) = free_line(9);
+        let imposed = SegmentSpec {
+            imposed: true,
+            ..spec.clone()
+        };
+        assert!(bowed_paths(&problem, &imposed).is_empty());
+        let all_pinned = SegmentSpec {
+            pinned: vec![true; 9],
+            ..spec.clone()
+        };
+        assert!(bowed_paths(&problem, &all_pinned).is_empty());
+        let mut own_guess = spec.clone();
+        own_guess.path.control_mut()[4][2] += 1.0;
+        assert!(bowed_paths(&problem, &own_guess).is_empty());
+    }
+
+    #[test]
+    fn bowed_points_stay_in_the_workspace() {
+        let (mut problem, spec) = free_line(9);
+        // A workspace whose y range ends at the line: the side towards +y is clipped to it.
+        problem.workspace.max[1] = 6.0;
+        problem.workspace.min[0] = 1.0;
+        for path in bowed_paths(&problem, &spec) {
+            assert!(path
+                .control()
+                .iter()
+                .all(|p| problem.workspace.contains([p[0], p[1], p[2]], 0.0)));
+        }
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Planning a whole problem: initial guesses, the SQP, dense re-verification with grid
-//! refinement, distinct routes around obstacles solved in parallel, and the honest outcome.
+//! refinement, distinct routes (around obstacles, or to either side of the straight line)
+//! solved in parallel, and the honest outcome.
 
 use super::limits::LimitKind;
 use super::problem::{sample_limit_values, uniform_grid, Problem, SegmentNlp, SegmentSpec};
@@ -25,6 +26,12 @@ pub struct PlanSettings {
     pub tolerances: Tolerances,
     /// Most distinct routes around obstacles to try (free paths only).
     pub max_routes: usize,
+    /// Start a free single-segment path without obstacles, given as the straight line, from that
+    /// line bowed to either side ([`crate::planner::routes::bowed_paths`]), as two routes, and
+    /// keep the better. The straight line can sit between two local optima (example 1 reaches
+    /// either, depending on the sample count); the price is about twice the work of a cold
+    /// solve (2.7 times the time on one thread, for example 1).
+    pub bowed_starts: bool,
     /// Solve routes and segments on several threads.
     pub parallel: bool,
     /// Continuation in the motion profile's size: without a warm start, first solve with this
@@ -42,6 +49,7 @@ impl Default for PlanSettings {
             max_refinements: 16,
             tolerances: Tolerances::default(),
             max_routes: 6,
+            bowed_starts: false,
             parallel: true,
             coarse_motion_points: None,
         }
@@ -388,6 +396,19 @@ fn starting_points(
             .collect();
         candidates.push(starts);
         return candidates;
+    }
+    // On request, a free single-segment straight line without obstacles starts bowed to either
+    // side instead, as two routes: the line itself can sit between two optima.
+    if let [spec] = problem.segments.as_slice() {
+        if settings.bowed_starts && problem.obstacles.is_empty() {
+            let bowed = routes::bowed_paths(problem, spec);
+            if !bowed.is_empty() {
+                return bowed
+                    .into_iter()
+                    .map(|path| vec![safe_start(problem, spec, path)])
+                    .collect();
+            }
+        }
     }
     let base: Vec<Segment> = problem
         .segments

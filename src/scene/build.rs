@@ -439,6 +439,9 @@ fn solver(doc: Option<&Spanned<SolverDoc>>, src: Source<'_>) -> Result<(usize, P
     if let Some(n) = &s.max_refinements {
         settings.max_refinements = count(src, n, "solver.max_refinements", 0, MAX_REFINEMENTS)?;
     }
+    if let Some(b) = &s.bowed_starts {
+        settings.bowed_starts = *b.get_ref();
+    }
     if let Some(n) = &s.coarse_motion_points {
         let most = MAX_CONTROL_POINTS;
         settings.coarse_motion_points =

@@ -236,6 +236,10 @@ pub struct SolverDoc {
     /// Most grid refinements where the dense check fails (default 16).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_refinements: Option<Spanned<i64>>,
+    /// Start a free path without obstacles from the straight line bowed to either side, two
+    /// routes, instead of from the straight line (default false).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bowed_starts: Option<Spanned<bool>>,
     /// Solve first with this many free motion control points, then the full Nm from there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coarse_motion_points: Option<Spanned<i64>>,
