@@ -293,6 +293,49 @@ fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
 }
 
 #[test]
+fn more_second_order_corrections_save_a_warm_re_solve_iterations() {
+    // The default scene, control point 1 moved 0.5 m along x and pinned: with one correction
+    // per step the warm re-solve took 186 iterations, with three 46, to the same T.
+    let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    assert_eq!(settings.warm_second_order_corrections, 3);
+    let cold = plan(scene.problem(), &settings, None, Control::default());
+    assert_eq!(cold.status, PlanStatus::Converged);
+    let mut moved = scene.problem().clone();
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[1][0] += 0.5;
+    moved.segments[0].path = Path::new(control).unwrap();
+    moved.segments[0].pinned[1] = true;
+    let re_solve = |corrections: usize| {
+        let settings = PlanSettings {
+            warm_second_order_corrections: corrections,
+            ..settings.clone()
+        };
+        let warm = plan(
+            &moved,
+            &settings,
+            Some(&cold.trajectory),
+            Control::default(),
+        );
+        assert_eq!(warm.status, PlanStatus::Converged, "{corrections}");
+        assert!(warm.verification.holds, "{corrections}");
+        warm
+    };
+    let (one, three) = (re_solve(1), re_solve(3));
+    assert!(
+        2 * three.iterations < one.iterations,
+        "{} vs {} iterations",
+        three.iterations,
+        one.iterations
+    );
+    let change_s = three.trajectory.duration_s() - one.trajectory.duration_s();
+    assert!(change_s.abs() < 1e-3, "T changed by {change_s} s");
+}
+
+#[test]
 fn a_tiny_step_from_inflated_curvature_is_not_taken_for_convergence() {
     // On knots graded 0.75, example2-fine's first step is rejected and its damped-BFGS update
     // inflates the curvature model so much that the next step is 3e-6 long: the solve used to

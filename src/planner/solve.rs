@@ -18,6 +18,13 @@ use std::time::{Duration, Instant};
 pub struct PlanSettings {
     /// Settings of each SQP run.
     pub sqp: SqpSettings,
+    /// [`SqpSettings::second_order_corrections`] in a warm re-solve (and in the full-size
+    /// solve of a continuation, which starts warm). A warm start sits next to an optimum whose
+    /// limits ride arcs of adjacent samples, where one correction often leaves a step just
+    /// over a limit: 3 instead of 1 took 30 edits of example 1 from 995 to 801 iterations and of
+    /// example1-fine from 1973 to 1215, T at most 0.1 ms longer. Cold solves keep
+    /// `sqp`'s (1): more there moved example 1 into its other local optimum (5.9548 s).
+    pub warm_second_order_corrections: usize,
     /// The dense check uses this many times the optimisation grid's samples (at least 10).
     pub verify_factor: usize,
     /// How many times the grid may be refined where the dense check fails.
@@ -45,6 +52,7 @@ impl Default for PlanSettings {
     fn default() -> Self {
         Self {
             sqp: SqpSettings::default(),
+            warm_second_order_corrections: 3,
             verify_factor: 10,
             max_refinements: 16,
             tolerances: Tolerances::default(),
@@ -621,6 +629,16 @@ fn solve_segment(
     control: Control,
 ) -> SegmentOutcome {
     let mut grid = uniform_grid(problem.samples);
+    let warm_sqp;
+    let sqp_settings = if warm {
+        warm_sqp = SqpSettings {
+            second_order_corrections: settings.warm_second_order_corrections,
+            ..settings.sqp.clone()
+        };
+        &warm_sqp
+    } else {
+        &settings.sqp
+    };
     let mut current = start;
     let mut iterations = 0;
     let single = |segment: &Segment| Trajectory {
@@ -690,7 +708,7 @@ fn solve_segment(
             },
             None => sqp::ActiveHint::default(),
         };
-        let result = sqp::solve_from(&nlp, &x0, hint, &settings.sqp, control.cancel, &mut observe);
+        let result = sqp::solve_from(&nlp, &x0, hint, sqp_settings, control.cancel, &mut observe);
         iterations += result.iterations;
         active = Some((
             rows_at_instants(&result.active.rows, &grid, per_sample),

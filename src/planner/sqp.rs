@@ -29,6 +29,8 @@ use std::time::{Duration, Instant};
 
 /// Largest penalty weight: beyond it the problem is treated as infeasible.
 const MAX_PENALTY: f64 = 1e8;
+/// A step is taken when it gains more than this share of what the model promised.
+const ACCEPT_RATIO: f64 = 0.1;
 /// Accepted steps over which progress is judged for convergence.
 const STALL_WINDOW: usize = 5;
 /// Diagonal of the curvature model before the first curvature pair sizes it.
@@ -130,6 +132,12 @@ pub struct SqpSettings {
     pub initial_penalty: f64,
     /// Which solver takes the QP subproblems.
     pub qp_solver: QpSolver,
+    /// Most second-order corrections of one step. The first is tried on every step whose ratio
+    /// is below 0.75; each further one, started from the last corrected point, only while the
+    /// step would still be rejected, and it replaces the step only where that makes it
+    /// acceptable. Near an optimum whose limits ride arcs of adjacent samples, one correction
+    /// often leaves such a row just over its limit and the step is rejected.
+    pub second_order_corrections: usize,
 }
 
 /// The solver of the SQP's QP subproblems.
@@ -159,6 +167,7 @@ impl Default for SqpSettings {
             max_radius: 5.0,
             initial_penalty: 1.0,
             qp_solver: QpSolver::Dense,
+            second_order_corrections: 1,
         }
     }
 }
@@ -394,22 +403,33 @@ pub fn solve_from(
             // Second-order correction (Fletcher): re-solve with the constraint values at the
             // trial point, linearised back to x. It removes the curvature error that would
             // otherwise reject good steps (the Maratos effect) and stall the trust region.
-            let mut corrected = rows.clone();
-            for (i, value) in corrected.values.iter_mut().enumerate() {
-                let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * d[j]).sum();
-                *value = trial_values[i] - jd;
-            }
-            if let Some(soc) = solve_subproblem(&region, &corrected, &step.working) {
+            // Each further correction starts from the last corrected point.
+            let mut base_d = d.clone();
+            let mut base_values = trial_values.clone();
+            for round in 0..settings.second_order_corrections {
+                let mut corrected = rows.clone();
+                for (i, value) in corrected.values.iter_mut().enumerate() {
+                    let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * base_d[j]).sum();
+                    *value = base_values[i] - jd;
+                }
+                let Some(soc) = solve_subproblem(&region, &corrected, &step.working) else {
+                    break;
+                };
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
                 let soc_values = nlp.row_values(&soc_trial);
                 let soc_ratio = (merit(objective, violation)
                     - merit(dot(&c, &soc_trial), worst_violation(&soc_values)))
                     / model_decrease;
-                if soc_ratio > ratio {
+                if soc_ratio > ratio && (round == 0 || soc_ratio > ACCEPT_RATIO) {
                     ratio = soc_ratio;
                     trial = soc_trial;
-                    d = soc.d;
+                    d = soc.d.clone();
                 }
+                if ratio > ACCEPT_RATIO {
+                    break;
+                }
+                base_d = soc.d;
+                base_values = soc_values;
             }
         }
         hint = step.active.clone();
@@ -448,7 +468,7 @@ pub fn solve_from(
                 curvature_share = (curvature_share * 4.0).min(1.0);
             }
         }
-        if ratio > 0.1 {
+        if ratio > ACCEPT_RATIO {
             x = trial;
             rows = trial_rows;
             hessian_fresh = false;
