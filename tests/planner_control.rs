@@ -256,11 +256,34 @@ fn a_failure_more_samples_cannot_mend_stops_the_refinement() {
 }
 
 #[test]
-fn a_peak_left_between_samples_at_the_grid_cap_is_backed_off() {
-    // A warm re-solve of the default scene that ends at the grid cap with one rotor-speed peak
-    // between samples 1.2e-4 over w_max (tolerance 1e-4): a final solve with the sampled
-    // limits backed off by four times that excess holds on the dense check.
-    // The default scene as it was when this case was found: uniform motion knots.
+fn a_small_excess_left_at_the_refinement_cap_is_backed_off() {
+    // example2-fine on 60 samples with one refinement: the dense check still fails by 3.5e-4
+    // of a limit (not verified at 5.8151 s when the back-off is disabled); a final solve with
+    // every sampled limit backed off by four times that excess holds.
+    let scene = quadplan::scene::load("scenes/example2-fine.toml").unwrap();
+    let settings = PlanSettings {
+        parallel: false,
+        max_refinements: 1,
+        ..scene.plan_settings().clone()
+    };
+    let mut problem = scene.problem().clone();
+    problem.samples = 60;
+    let result = plan(&problem, &settings, None, Control::default());
+    assert_eq!(
+        result.status,
+        PlanStatus::Converged,
+        "{:?}",
+        result.verification.worst_limit()
+    );
+    assert!(result.verification.holds);
+    let duration_s = result.trajectory.duration_s();
+    assert!((5.816..5.83).contains(&duration_s), "T {duration_s}");
+}
+
+#[test]
+fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
+    // A warm re-solve that once ended at the grid cap with a rotor-speed peak between samples
+    // 1.2e-4 over w_max (found with uniform motion knots; it no longer needs the back-off).
     let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
     let settings = PlanSettings {
         parallel: false,

@@ -134,7 +134,7 @@ pub struct Plan {
     pub verification: Verification,
     /// Limits active at the solution (or, when infeasible, the ones that could not be met).
     pub binding: Vec<LimitKind>,
-    /// Routes tried (1 without obstacles) and the index of the one kept.
+    /// Routes tried (1 without obstacles, unless [`PlanSettings::bowed_starts`]).
     pub routes_tried: usize,
     /// Index of the route kept.
     pub route: usize,
