@@ -5,13 +5,18 @@
 
 use quadplan::planner::limits::LimitKind;
 use quadplan::planner::{plan, Control, Plan, PlanSettings, PlanStatus};
+use quadplan::scene::Scene;
 
-fn solve(scene: &str) -> Plan {
+fn load(scene: &str) -> Scene {
     let path = format!("{}/scenes/{scene}.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = match quadplan::scene::load(&path) {
+    match quadplan::scene::load(&path) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
-    };
+    }
+}
+
+fn solve(scene: &str) -> Plan {
+    let scene = load(scene);
     plan(
         scene.problem(),
         scene.plan_settings(),
@@ -73,11 +78,7 @@ fn example1_free_path_paper_sizes() {
 fn example1_with_bowed_starts_holds_its_figure_at_other_sample_counts() {
     // From the straight line (the default start), 62 and 80 samples reach the other local
     // optimum, 5.9548 s; from the line bowed to either side both reach 5.9326 s.
-    let path = format!("{}/scenes/example1.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = match quadplan::scene::load(&path) {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    };
+    let scene = load("example1");
     let settings = PlanSettings {
         bowed_starts: true,
         ..scene.plan_settings().clone()

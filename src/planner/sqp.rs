@@ -405,7 +405,7 @@ pub fn solve_from(
             // otherwise reject good steps (the Maratos effect) and stall the trust region.
             // Each further correction starts from the last corrected point.
             let mut base_d = d.clone();
-            let mut base_values = trial_values.clone();
+            let mut base_values = trial_values;
             for round in 0..settings.second_order_corrections {
                 let mut corrected = rows.clone();
                 for (i, value) in corrected.values.iter_mut().enumerate() {
