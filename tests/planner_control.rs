@@ -318,10 +318,13 @@ fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
 #[test]
 fn more_second_order_corrections_save_a_warm_re_solve_iterations() {
     // The default scene, control point 1 moved 0.5 m along x and pinned: with one correction
-    // per step the warm re-solve took 186 iterations, with three 46, to the same T.
+    // per step the warm re-solve took 186 iterations, with three 46, to the same T. (With the
+    // Hessian evaluated at every accepted step: at every third, one correction took 134
+    // iterations to another optimum, 5.6445 s, and three 66 to the same 5.6508 s.)
     let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
     let settings = PlanSettings {
         parallel: false,
+        warm_hessian_interval: 1,
         ..scene.plan_settings().clone()
     };
     assert_eq!(settings.warm_second_order_corrections, 3);
@@ -405,4 +408,47 @@ fn every_qp_solver_reaches_the_same_optimum() {
     for other in &t[1..] {
         assert!((t[0] - other).abs() < 1e-4 * other, "T by solver: {t:?}");
     }
+}
+
+#[test]
+fn a_warm_re_solve_evaluates_the_hessian_every_third_step_to_the_same_t() {
+    // The criterion benchmark's edit: example 1, control point 5 moved 0.5 m along x and
+    // pinned. Every third evaluation took it from 26 to 23 iterations, to the same T.
+    let scene = quadplan::scene::load("scenes/example1.toml").unwrap();
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    assert_eq!(settings.warm_hessian_interval, 3);
+    let cold = plan(scene.problem(), &settings, None, Control::default());
+    assert_eq!(cold.status, PlanStatus::Converged);
+    let mut moved = scene.problem().clone();
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[5][0] += 0.5;
+    moved.segments[0].path = Path::new(control).unwrap();
+    moved.segments[0].pinned[5] = true;
+    let re_solve = |interval: usize| {
+        let settings = PlanSettings {
+            warm_hessian_interval: interval,
+            ..settings.clone()
+        };
+        let warm = plan(
+            &moved,
+            &settings,
+            Some(&cold.trajectory),
+            Control::default(),
+        );
+        assert_eq!(warm.status, PlanStatus::Converged, "{interval}");
+        assert!(warm.verification.holds, "{interval}");
+        warm
+    };
+    let (every, third) = (re_solve(1), re_solve(3));
+    let change_s = third.trajectory.duration_s() - every.trajectory.duration_s();
+    assert!(change_s.abs() < 1e-3, "T changed by {change_s} s");
+    assert!(
+        third.iterations <= every.iterations,
+        "{} vs {} iterations",
+        third.iterations,
+        every.iterations
+    );
 }

@@ -25,6 +25,16 @@ pub struct PlanSettings {
     /// example1-fine from 1973 to 1215, T at most 0.1 ms longer. Cold solves keep
     /// `sqp`'s (1): more there moved example 1 into its other local optimum (5.9548 s).
     pub warm_second_order_corrections: usize,
+    /// [`SqpSettings::hessian_interval`] in a warm re-solve (and in the full-size solve of a
+    /// continuation). Near the last optimum the damped-BFGS updates carry the curvature well
+    /// between evaluations: 3 instead of 1 took the warm re-solve of example 1 (control point 5
+    /// moved 0.5 m) from 64.4 to 47.9 ms (criterion, one thread) and 26 to 23 iterations, the
+    /// same T; over 30 edits of example 1 and of example1-fine the mean from 78 to 60 ms and
+    /// 170 to 138 ms, T within 0.7 ms on example 1 but up to 0.3 % longer on 4 edits of the
+    /// fine one (another local optimum). Cold solves keep `sqp`'s (1): at 3, example1-fine took
+    /// 77 iterations instead of 43 and example3-free 360 instead of 180, to a worse route
+    /// (6.3558 s instead of 6.2906 s).
+    pub warm_hessian_interval: usize,
     /// The dense check uses this many times the optimisation grid's samples (at least 10).
     pub verify_factor: usize,
     /// How many times the grid may be refined where the dense check fails.
@@ -53,6 +63,7 @@ impl Default for PlanSettings {
         Self {
             sqp: SqpSettings::default(),
             warm_second_order_corrections: 3,
+            warm_hessian_interval: 3,
             verify_factor: 10,
             max_refinements: 16,
             tolerances: Tolerances::default(),
@@ -633,6 +644,7 @@ fn solve_segment(
     let sqp_settings = if warm {
         warm_sqp = SqpSettings {
             second_order_corrections: settings.warm_second_order_corrections,
+            hessian_interval: settings.warm_hessian_interval,
             ..settings.sqp.clone()
         };
         &warm_sqp

@@ -138,6 +138,10 @@ pub struct SqpSettings {
     /// acceptable. Near an optimum whose limits ride arcs of adjacent samples, one correction
     /// often leaves such a row just over its limit and the step is rejected.
     pub second_order_corrections: usize,
+    /// The Lagrangian Hessian is evaluated at every this-many accepted iterates (1: at each);
+    /// between evaluations the damped-BFGS update of each step carries it. It is the largest
+    /// single cost of an iteration.
+    pub hessian_interval: usize,
 }
 
 /// The solver of the SQP's QP subproblems.
@@ -168,6 +172,7 @@ impl Default for SqpSettings {
             initial_penalty: 1.0,
             qp_solver: QpSolver::Dense,
             second_order_corrections: 1,
+            hessian_interval: 1,
         }
     }
 }
@@ -279,6 +284,8 @@ pub fn solve_from(
     let status;
     let mut iteration = 0;
     let mut history: Vec<f64> = Vec::new();
+    // Accepted steps so far (for the Hessian's interval).
+    let mut accepted = 0_usize;
     loop {
         let objective = dot(&c, &x);
         let violation = violation_of(&rows);
@@ -472,14 +479,19 @@ pub fn solve_from(
             x = trial;
             rows = trial_rows;
             hessian_fresh = false;
-            if let Some(exact) = nlp
-                .lagrangian_hessian(&x, &step.row_multipliers)
-                .filter(|h| h.iter().all(|v| v.is_finite()))
-            {
-                let convex = convexify(n, exact);
-                hessian = DenseSym::from_dense(n, convex, hessian_floor);
-                hessian.scale(curvature_share);
+            // Between evaluations (the first accepted step evaluates) the damped-BFGS update
+            // above carries the curvature.
+            if accepted % settings.hessian_interval.max(1) == 0 {
+                if let Some(exact) = nlp
+                    .lagrangian_hessian(&x, &step.row_multipliers)
+                    .filter(|h| h.iter().all(|v| v.is_finite()))
+                {
+                    let convex = convexify(n, exact);
+                    hessian = DenseSym::from_dense(n, convex, hessian_floor);
+                    hessian.scale(curvature_share);
+                }
             }
+            accepted += 1;
             store_multipliers(&mut multipliers, &step.row_multipliers);
             if ratio > 0.75 && step_norm > 0.9 * radius {
                 radius = (radius * 2.0).min(settings.max_radius);
@@ -1178,6 +1190,72 @@ mod tests {
         assert!(
             (r.x[0] - s).abs() < 1e-5 && (r.x[1] - s).abs() < 1e-5,
             "{r:?}"
+        );
+    }
+
+    /// [`Disk`] with its exact Lagrangian Hessian (`2 Σm · I`), counting the evaluations.
+    struct CountingDisk {
+        disk: Disk,
+        evaluations: std::cell::Cell<usize>,
+    }
+
+    impl Nlp for CountingDisk {
+        fn dimension(&self) -> usize {
+            self.disk.dimension()
+        }
+        fn objective(&self) -> &[f64] {
+            self.disk.objective()
+        }
+        fn bounds(&self) -> (&[f64], &[f64]) {
+            self.disk.bounds()
+        }
+        fn linear_rows(&self) -> &[(Vec<(usize, f64)>, f64)] {
+            self.disk.linear_rows()
+        }
+        fn rows(&self, x: &[f64]) -> Rows {
+            self.disk.rows(x)
+        }
+        fn lagrangian_hessian(&self, _x: &[f64], multipliers: &[(usize, f64)]) -> Option<Vec<f64>> {
+            self.evaluations.set(self.evaluations.get() + 1);
+            let m: f64 = multipliers.iter().map(|(_, m)| m).sum();
+            Some(vec![2.0 * m, 0.0, 0.0, 2.0 * m])
+        }
+    }
+
+    #[test]
+    fn the_hessian_interval_skips_evaluations_and_keeps_the_optimum() {
+        let run = |interval: usize| {
+            let problem = CountingDisk {
+                disk: disk(vec![]),
+                evaluations: std::cell::Cell::new(0),
+            };
+            let settings = SqpSettings {
+                hessian_interval: interval,
+                ..SqpSettings::default()
+            };
+            let r = solve(&problem, &[3.0, 0.5], &settings, None, &mut |_| {});
+            assert_eq!(r.status, SqpStatus::Converged, "{interval}: {r:?}");
+            // The objective is what the stall test judges; along the circle it is flat to
+            // second order, so the point itself is held more loosely.
+            let objective = r.x[0] + r.x[1];
+            assert!(
+                (objective + std::f64::consts::SQRT_2).abs() < 1e-6,
+                "{interval}: {r:?}"
+            );
+            let s = -std::f64::consts::FRAC_1_SQRT_2;
+            assert!(
+                (r.x[0] - s).abs() < 1e-3 && (r.x[1] - s).abs() < 1e-3,
+                "{interval}: {r:?}"
+            );
+            (problem.evaluations.get(), r.iterations)
+        };
+        let (every, iterations) = run(1);
+        assert!(every >= 3, "{every} evaluations in {iterations} iterations");
+        let (third, iterations) = run(3);
+        // The first accepted step evaluates, then every third: at most ⌈accepted / 3⌉.
+        assert!(
+            third >= 1 && third <= iterations.div_ceil(3),
+            "{third} evaluations in {iterations} iterations"
         );
     }
 
