@@ -315,40 +315,74 @@ fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
     assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
 }
 
+/// A scene's cold solution and the problem with control point `point` moved 0.5 m along x
+/// and pinned, as the editor's drag leaves it.
+struct Edit {
+    settings: PlanSettings,
+    cold: quadplan::planner::Plan,
+    moved: Problem,
+}
+
+impl Edit {
+    fn new(
+        scene_file: &str,
+        point: usize,
+        settings: impl Fn(PlanSettings) -> PlanSettings,
+    ) -> Self {
+        let scene = quadplan::scene::load(scene_file).unwrap();
+        let settings = settings(PlanSettings {
+            parallel: false,
+            ..scene.plan_settings().clone()
+        });
+        let cold = plan(scene.problem(), &settings, None, Control::default());
+        assert_eq!(cold.status, PlanStatus::Converged);
+        let mut moved = scene.problem().clone();
+        let mut control = cold.trajectory.segments[0].path.control().to_vec();
+        control[point][0] += 0.5;
+        moved.segments[0].path = Path::new(control).unwrap();
+        moved.segments[0].pinned[point] = true;
+        Self {
+            settings,
+            cold,
+            moved,
+        }
+    }
+
+    /// The warm re-solve under changed settings; it must converge and hold (`label` names the
+    /// change in a failure).
+    fn re_solve(
+        &self,
+        label: usize,
+        change: impl Fn(PlanSettings) -> PlanSettings,
+    ) -> quadplan::planner::Plan {
+        let warm = plan(
+            &self.moved,
+            &change(self.settings.clone()),
+            Some(&self.cold.trajectory),
+            Control::default(),
+        );
+        assert_eq!(warm.status, PlanStatus::Converged, "{label}");
+        assert!(warm.verification.holds, "{label}");
+        warm
+    }
+}
+
 #[test]
 fn more_second_order_corrections_save_a_warm_re_solve_iterations() {
     // The default scene, control point 1 moved 0.5 m along x and pinned: with one correction
     // per step the warm re-solve took 186 iterations, with three 46, to the same T. (With the
     // Hessian evaluated at every accepted step: at every third, one correction took 134
     // iterations to another optimum, 5.6445 s, and three 66 to the same 5.6508 s.)
-    let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
-    let settings = PlanSettings {
-        parallel: false,
+    let edit = Edit::new("scenes/example1-fine.toml", 1, |s| PlanSettings {
         warm_hessian_interval: 1,
-        ..scene.plan_settings().clone()
-    };
-    assert_eq!(settings.warm_second_order_corrections, 3);
-    let cold = plan(scene.problem(), &settings, None, Control::default());
-    assert_eq!(cold.status, PlanStatus::Converged);
-    let mut moved = scene.problem().clone();
-    let mut control = cold.trajectory.segments[0].path.control().to_vec();
-    control[1][0] += 0.5;
-    moved.segments[0].path = Path::new(control).unwrap();
-    moved.segments[0].pinned[1] = true;
+        ..s
+    });
+    assert_eq!(edit.settings.warm_second_order_corrections, 3);
     let re_solve = |corrections: usize| {
-        let settings = PlanSettings {
+        edit.re_solve(corrections, |s| PlanSettings {
             warm_second_order_corrections: corrections,
-            ..settings.clone()
-        };
-        let warm = plan(
-            &moved,
-            &settings,
-            Some(&cold.trajectory),
-            Control::default(),
-        );
-        assert_eq!(warm.status, PlanStatus::Converged, "{corrections}");
-        assert!(warm.verification.holds, "{corrections}");
-        warm
+            ..s
+        })
     };
     let (one, three) = (re_solve(1), re_solve(3));
     assert!(
@@ -414,33 +448,13 @@ fn every_qp_solver_reaches_the_same_optimum() {
 fn a_warm_re_solve_evaluates_the_hessian_every_third_step_to_the_same_t() {
     // The criterion benchmark's edit: example 1, control point 5 moved 0.5 m along x and
     // pinned. Every third evaluation took it from 26 to 23 iterations, to the same T.
-    let scene = quadplan::scene::load("scenes/example1.toml").unwrap();
-    let settings = PlanSettings {
-        parallel: false,
-        ..scene.plan_settings().clone()
-    };
-    assert_eq!(settings.warm_hessian_interval, 3);
-    let cold = plan(scene.problem(), &settings, None, Control::default());
-    assert_eq!(cold.status, PlanStatus::Converged);
-    let mut moved = scene.problem().clone();
-    let mut control = cold.trajectory.segments[0].path.control().to_vec();
-    control[5][0] += 0.5;
-    moved.segments[0].path = Path::new(control).unwrap();
-    moved.segments[0].pinned[5] = true;
+    let edit = Edit::new("scenes/example1.toml", 5, |s| s);
+    assert_eq!(edit.settings.warm_hessian_interval, 3);
     let re_solve = |interval: usize| {
-        let settings = PlanSettings {
+        edit.re_solve(interval, |s| PlanSettings {
             warm_hessian_interval: interval,
-            ..settings.clone()
-        };
-        let warm = plan(
-            &moved,
-            &settings,
-            Some(&cold.trajectory),
-            Control::default(),
-        );
-        assert_eq!(warm.status, PlanStatus::Converged, "{interval}");
-        assert!(warm.verification.holds, "{interval}");
-        warm
+            ..s
+        })
     };
     let (every, third) = (re_solve(1), re_solve(3));
     let change_s = third.trajectory.duration_s() - every.trajectory.duration_s();
