@@ -11,7 +11,8 @@
 //! The elastic slack `s` makes every subproblem feasible, so feasibility restoration is built in:
 //! from an infeasible point the step minimises the linearised worst violation. Steps are accepted
 //! on the merit `φ(x) = cᵀx + μ max(0, max_i g_i(x))`; `B` is the problem's Lagrangian Hessian with
-//! its negative eigenvalues clipped (or a damped-BFGS approximation when it has none). Rows that
+//! its negative eigenvalues clipped (or a damped-BFGS approximation when it has none, and between
+//! its evaluations when [`SqpSettings::hessian_interval`] spaces them out). Rows that
 //! cannot reach zero within the trust region (`g_i + ‖∇g_i‖₁ Δ < 0`) are left out of the
 //! subproblem, which does not change its solution; of the others, the QP starts from the ones
 //! near activity and takes in any row its step would violate (constraint generation), so each
