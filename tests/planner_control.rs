@@ -291,17 +291,11 @@ fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
     };
     let mut uniform = scene.problem().clone();
     uniform.segments[0].motion_knot_grading = 0.0;
-    let cold = plan(&uniform, &settings, None, Control::default());
-    assert_eq!(cold.status, PlanStatus::Converged);
-    let mut moved = uniform.clone();
-    let mut control = cold.trajectory.segments[0].path.control().to_vec();
-    control[7][0] += 0.5;
-    moved.segments[0].path = Path::new(control).unwrap();
-    moved.segments[0].pinned[7] = true;
+    let edit = Edit::of(uniform, settings, 7);
     let warm = plan(
-        &moved,
-        &settings,
-        Some(&cold.trajectory),
+        &edit.moved,
+        &edit.settings,
+        Some(&edit.cold.trajectory),
         Control::default(),
     );
     assert_eq!(
@@ -334,9 +328,14 @@ impl Edit {
             parallel: false,
             ..scene.plan_settings().clone()
         });
-        let cold = plan(scene.problem(), &settings, None, Control::default());
+        Self::of(scene.problem().clone(), settings, point)
+    }
+
+    /// [`Edit::new`] for a problem and settings taken as they are.
+    fn of(problem: Problem, settings: PlanSettings, point: usize) -> Self {
+        let cold = plan(&problem, &settings, None, Control::default());
         assert_eq!(cold.status, PlanStatus::Converged);
-        let mut moved = scene.problem().clone();
+        let mut moved = problem;
         let mut control = cold.trajectory.segments[0].path.control().to_vec();
         control[point][0] += 0.5;
         moved.segments[0].path = Path::new(control).unwrap();
