@@ -77,7 +77,9 @@ pub enum VehicleError {
     },
     /// Hover needs more rotor speed than the limit allows.
     #[error(
-        "hover needs {hover_radps:.1} rad/s per rotor but rotor_speed_max_radps is {max_radps:.1}"
+        "hover needs {} rad/s per rotor but rotor_speed_max_radps is {}",
+        Readable(*.hover_radps),
+        Readable(*.max_radps)
     )]
     CannotHover {
         /// Rotor speed needed to hover.
@@ -95,7 +97,9 @@ pub enum VehicleError {
     },
     /// The lower rotor-speed limit is above hover (the vehicle could never hover).
     #[error(
-        "rotor_speed_min_radps {min_radps:.1} must lie below hover speed {hover_radps:.1} rad/s"
+        "rotor_speed_min_radps {} must lie below hover speed {} rad/s",
+        Readable(*.min_radps),
+        Readable(*.hover_radps)
     )]
     MinAboveHover {
         /// The configured lower limit.
@@ -103,6 +107,20 @@ pub enum VehicleError {
         /// Hover speed.
         hover_radps: f64,
     },
+}
+
+/// A value for an error message: one decimal in the usual range, scientific notation where a
+/// far-off parameter (a mass of 1e300 kg, say) would otherwise print hundreds of digits.
+struct Readable(f64);
+
+impl std::fmt::Display for Readable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.is_finite() && self.0.abs() >= 1e6 {
+            write!(f, "{:.3e}", self.0)
+        } else {
+            write!(f, "{:.1}", self.0)
+        }
+    }
 }
 
 /// The rotor-level state at one instant, computed from the flat outputs.
@@ -277,6 +295,32 @@ mod tests {
         let vehicle = Vehicle::default();
         assert!((vehicle.hover_rotor_speed_radps() - 160.84).abs() < 0.01);
         assert!(vehicle.validate().is_ok());
+    }
+
+    #[test]
+    fn a_far_off_mass_reads_in_scientific_notation() {
+        let heavy = Vehicle {
+            mass_kg: 1e300,
+            ..Vehicle::default()
+        };
+        let message = heavy.validate().map_err(|e| e.to_string());
+        let Err(message) = message else {
+            panic!("a 1e300 kg vehicle cannot hover");
+        };
+        assert!(message.len() < 120, "{message}");
+        assert!(
+            message.starts_with("hover needs 2.275e152 rad/s") && message.ends_with("is 180.0"),
+            "{message}"
+        );
+        let slow = Vehicle {
+            rotor_speed_max_radps: 150.0,
+            ..Vehicle::default()
+        };
+        let message = slow.validate().map_err(|e| e.to_string());
+        assert_eq!(
+            message,
+            Err("hover needs 160.8 rad/s per rotor but rotor_speed_max_radps is 150.0".into())
+        );
     }
 
     #[test]
