@@ -34,6 +34,16 @@ const MAX_PENALTY: f64 = 1e8;
 const ACCEPT_RATIO: f64 = 0.1;
 /// Accepted steps over which progress is judged for convergence.
 const STALL_WINDOW: usize = 5;
+/// Least curvature of the model relative to its largest diagonal entry. Clipping the
+/// Lagrangian's negative eigenvalues leaves directions of zero curvature beside ones of up to
+/// 1e5-1e6, and the dual active-set QP works with the inverse Cholesky factor of the model: at
+/// a condition number of 1e11 and more its stepped point drifts and the point recomputed from
+/// its factors breaks rows by 1e4-1e10 times their tolerance, so the QP's check rejects it and
+/// the step goes to the interior-point method (at Np 11 / Nm 32, 330 of some 860 QPs). Bounding
+/// the condition number near 1e8 (at most n times that: the largest diagonal entry is at least
+/// the largest eigenvalue over n) lets the active-set method take nearly all of them, and adds
+/// about 1e-7 to a step's model value within the usual trust region.
+const RELATIVE_CURVATURE_FLOOR: f64 = 1e-8;
 /// Diagonal of the curvature model before the first curvature pair sizes it.
 const INITIAL_CURVATURE: f64 = 1e-4;
 /// Largest Lagrangian gradient, relative to the objective's, at a converged interior step. At
@@ -487,8 +497,7 @@ pub fn solve_from(
                     .lagrangian_hessian(&x, &step.row_multipliers)
                     .filter(|h| h.iter().all(|v| v.is_finite()))
                 {
-                    let convex = convexify(n, exact);
-                    hessian = DenseSym::from_dense(n, convex, hessian_floor);
+                    hessian = model_hessian(n, exact, hessian_floor);
                     hessian.scale(curvature_share);
                 }
             }
@@ -548,6 +557,15 @@ fn worst_violation(values: &[f64]) -> f64 {
         .iter()
         .map(|&v| if v.is_nan() { f64::INFINITY } else { v })
         .fold(0.0, f64::max)
+}
+
+/// The curvature model from an exact Lagrangian Hessian: [`convexify`]d, then every eigenvalue
+/// raised by `floor` or by [`RELATIVE_CURVATURE_FLOOR`] times the largest diagonal entry,
+/// whichever is more.
+fn model_hessian(n: usize, exact: Vec<f64>, floor: f64) -> DenseSym {
+    let convex = convexify(n, exact);
+    let largest = (0..n).map(|i| convex[i * n + i]).fold(0.0_f64, f64::max);
+    DenseSym::from_dense(n, convex, floor.max(RELATIVE_CURVATURE_FLOOR * largest))
 }
 
 /// A positive semi-definite matrix from the (possibly indefinite) Lagrangian Hessian `h`: its
@@ -1484,6 +1502,35 @@ mod tests {
                 assert!((out[r * n + c] - expected).abs() < 1e-12, "({r}, {c})");
             }
         }
+    }
+
+    #[test]
+    fn the_model_hessian_keeps_its_condition_number_bounded() {
+        // Eigenvalues 1e5, 0 and −3 in a rotated basis: clipping alone leaves a singular model.
+        let n = 3;
+        let (c, s) = (0.6_f64, 0.8_f64);
+        let basis = nalgebra::Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let exact =
+            basis * nalgebra::Matrix3::from_diagonal(&[1e5, 0.0, -3.0].into()) * basis.transpose();
+        let dense: Vec<f64> = (0..n * n).map(|k| exact[(k / n, k % n)]).collect();
+        let model = model_hessian(n, dense, 1e-6);
+        let matrix = nalgebra::DMatrix::from_row_slice(n, n, &model.a);
+        let eigenvalues = nalgebra::SymmetricEigen::new(matrix).eigenvalues;
+        let smallest = eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
+        let largest = eigenvalues.iter().copied().fold(0.0, f64::max);
+        let largest_diagonal = (0..n).map(|i| model.a[i * n + i]).fold(0.0, f64::max);
+        assert!(smallest >= 0.99 * RELATIVE_CURVATURE_FLOOR * (largest_diagonal - smallest));
+        // The largest diagonal entry is at least the largest eigenvalue over n.
+        assert!(
+            largest / smallest <= n as f64 / RELATIVE_CURVATURE_FLOOR,
+            "{eigenvalues}"
+        );
+        assert!(largest / smallest > 0.1 / RELATIVE_CURVATURE_FLOOR);
+        // The large curvature is kept as it is.
+        assert!((largest - 1e5).abs() < 1e-3 * 1e5);
+        // A small model keeps the absolute floor.
+        let tiny = model_hessian(1, vec![-1.0], 1e-6);
+        assert_eq!(tiny.a, vec![1e-6]);
     }
 
     #[test]
