@@ -35,6 +35,14 @@ fn cold(c: &mut Criterion) {
         });
     }
     group.finish();
+    // The rich example 1 takes seconds a solve: fewer samples, no warm-up.
+    let mut group = c.benchmark_group("cold");
+    group.sample_size(10).warm_up_time(Duration::from_millis(1));
+    let (problem, settings) = load("example1-rich");
+    group.bench_function("example1-rich", |b| {
+        b.iter(|| plan(&problem, &settings, None, Control::default()))
+    });
+    group.finish();
 }
 
 /// The SQP's QP subproblems by the active-set solver (the default), by the dense interior-point

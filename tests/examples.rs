@@ -165,6 +165,14 @@ fn example1_fine_converges_and_improves_on_the_paper_sizes() {
 }
 
 #[test]
+fn example1_rich_within_three_percent_of_the_true_minimum() {
+    // Np 11 / Nm 32 on motion knots graded 0.8, 100 samples: reaches 5.436 s (+2.8 %) in about
+    // 256 SQP iterations.
+    let plan = solve("example1-rich");
+    assert_verified(&plan, 5.288 * 1.03);
+}
+
+#[test]
 fn example3_free_fine_goes_below_the_reference() {
     // Nm 16 by continuation from Nm 4 (every route tried at the coarse size), on knots graded
     // 0.3: reaches 6.167 s, below the reference's 6.30 s for the paper sizes and this planner's

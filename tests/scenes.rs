@@ -4,9 +4,10 @@
 use quadplan::planner::obstacles::Obstacle;
 use quadplan::scene::{self, Scene};
 
-const SCENES: [&str; 9] = [
+const SCENES: [&str; 10] = [
     "example1.toml",
     "example1-fine.toml",
+    "example1-rich.toml",
     "example2.toml",
     "example2-fine.toml",
     "example3-free.toml",
