@@ -39,10 +39,13 @@ const STALL_WINDOW: usize = 5;
 /// 1e5-1e6, and the dual active-set QP works with the inverse Cholesky factor of the model: at
 /// a condition number of 1e11 and more its stepped point drifts and the point recomputed from
 /// its factors breaks rows by 1e4-1e10 times their tolerance, so the QP's check rejects it and
-/// the step goes to the interior-point method (at Np 11 / Nm 32, 330 of some 860 QPs). Bounding
+/// the step goes to the interior-point method (at Np 11 / Nm 32, 333 of some 865 QPs). Bounding
 /// the condition number near 1e8 (at most n times that: the largest diagonal entry is at least
-/// the largest eigenvalue over n) lets the active-set method take nearly all of them, and adds
-/// about 1e-7 to a step's model value within the usual trust region.
+/// the largest eigenvalue over n) lets the active-set method take nearly all of them. There the
+/// floor is about 3e-4 (largest diagonal 3e4 at the median), which adds at most about 1e-5 to a
+/// step's model value in a trust region of 0.03, against predicted decreases of 1e-4-1e-3; on
+/// the shipped paper-size and fine scenes it stays below the absolute floor (their largest
+/// diagonal entries are 4-6), so their iterates are unchanged.
 const RELATIVE_CURVATURE_FLOOR: f64 = 1e-8;
 /// Diagonal of the curvature model before the first curvature pair sizes it.
 const INITIAL_CURVATURE: f64 = 1e-4;
