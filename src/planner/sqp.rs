@@ -38,7 +38,7 @@ const STALL_WINDOW: usize = 5;
 /// Lagrangian's negative eigenvalues leaves directions of zero curvature beside ones of up to
 /// 1e5-1e6, and the dual active-set QP works with the inverse Cholesky factor of the model: at
 /// a condition number of 1e11 and more its stepped point drifts and the point recomputed from
-/// its factors breaks rows by 1e4-1e10 times their tolerance, so the QP's check rejects it and
+/// its factors breaks rows by 1e2-1e10 times their tolerance, so the QP's check rejects it and
 /// the step goes to the interior-point method (at Np 11 / Nm 32, 333 of some 865 QPs). Bounding
 /// the condition number near 1e8 (at most n times that: the largest diagonal entry is at least
 /// the largest eigenvalue over n) lets the active-set method take nearly all of them. There the
