@@ -34,10 +34,8 @@ fn cold(c: &mut Criterion) {
             b.iter(|| plan(&problem, &settings, None, Control::default()))
         });
     }
-    group.finish();
-    // The rich example 1 takes seconds a solve: fewer samples, no warm-up.
-    let mut group = c.benchmark_group("cold");
-    group.sample_size(10).warm_up_time(Duration::from_millis(1));
+    // The rich example 1 takes seconds a solve: no warm-up beyond the first run.
+    group.warm_up_time(Duration::from_millis(1));
     let (problem, settings) = load("example1-rich");
     group.bench_function("example1-rich", |b| {
         b.iter(|| plan(&problem, &settings, None, Control::default()))
