@@ -427,13 +427,26 @@ pub fn solve_from(
             // Each further correction starts from the last corrected point.
             let mut base_d = d.clone();
             let mut base_values = trial_values;
+            // A correction's QP differs from the one it corrects only in the rows' values, so
+            // it starts from that one's active set (the region's is an iteration older).
+            let mut soc_hint = step.active.clone();
             for round in 0..settings.second_order_corrections {
-                let mut corrected = rows.clone();
-                for (i, value) in corrected.values.iter_mut().enumerate() {
-                    let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * base_d[j]).sum();
-                    *value = base_values[i] - jd;
-                }
-                let Some(soc) = solve_subproblem(&region, &corrected, &step.working) else {
+                let mut corrected: Vec<f64> = (0..rows.values.len())
+                    .map(|i| {
+                        let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * base_d[j]).sum();
+                        base_values[i] - jd
+                    })
+                    .collect();
+                let soc_region = Region {
+                    hint: &soc_hint,
+                    ..region
+                };
+                // The corrected rows share the iterate's gradients: swap their values in for
+                // the solve instead of copying every gradient.
+                std::mem::swap(&mut rows.values, &mut corrected);
+                let soc = solve_subproblem(&soc_region, &rows, &step.working);
+                std::mem::swap(&mut rows.values, &mut corrected);
+                let Some(soc) = soc else {
                     break;
                 };
                 let soc_trial: Vec<f64> = x.iter().zip(&soc.d).map(|(a, b)| a + b).collect();
@@ -451,6 +464,7 @@ pub fn solve_from(
                 }
                 base_d = soc.d;
                 base_values = soc_values;
+                soc_hint = soc.active;
             }
         }
         hint = step.active.clone();
