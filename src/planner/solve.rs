@@ -19,20 +19,25 @@ pub struct PlanSettings {
     /// Settings of each SQP run.
     pub sqp: SqpSettings,
     /// [`SqpSettings::second_order_corrections`] in a warm re-solve (and in the full-size
-    /// solve of a continuation, which starts warm). A warm start sits next to an optimum whose
-    /// limits ride arcs of adjacent samples, where one correction often leaves a step just
+    /// solve of a continuation, which starts warm, and in every grid refinement round after the
+    /// first, which starts at the last round's optimum). A warm start sits next to an optimum
+    /// whose limits ride arcs of adjacent samples, where one correction often leaves a step just
     /// over a limit: 3 instead of 1 took 30 edits of example 1 from 995 to 801 iterations and of
-    /// example1-fine from 1973 to 1215, T at most 0.1 ms longer. Cold solves keep
-    /// `sqp`'s (1): more there moved example 1 into its other local optimum (5.9548 s).
+    /// example1-fine from 1973 to 1215, T at most 0.1 ms longer; in the refinement rounds (with
+    /// [`Self::warm_hessian_interval`]) it took example1-rich from 334 to 187 iterations, the
+    /// same T, and 4.6-4.9 s to 2.6-3.2 s (criterion, one thread). The first round of a cold
+    /// solve keeps `sqp`'s (1): more there moved example 1 into its other local optimum
+    /// (5.9548 s).
     pub warm_second_order_corrections: usize,
     /// [`SqpSettings::hessian_interval`] in a warm re-solve (and in the full-size solve of a
-    /// continuation). Near the last optimum the damped-BFGS updates carry the curvature well
-    /// between evaluations: 3 instead of 1 took the warm re-solve of example 1 (control point 5
-    /// moved 0.5 m) from 64.4 to 47.9 ms (criterion, one thread) and 26 to 23 iterations, the
-    /// same T; over 30 edits of example 1 and of example1-fine the mean from 78 to 60 ms and
-    /// 170 to 138 ms, T within 0.7 ms on example 1 but up to 0.3 % longer on 4 edits of the
-    /// fine one (another local optimum). Cold solves keep `sqp`'s (1): at 3, example1-fine took
-    /// 77 iterations instead of 43 and example3-free 360 instead of 180, to a worse route
+    /// continuation and the refinement rounds after the first). Near the last optimum the
+    /// damped-BFGS updates carry the curvature well between evaluations: 3 instead of 1 took
+    /// the warm re-solve of example 1 (control point 5 moved 0.5 m) from 64.4 to 47.9 ms
+    /// (criterion, one thread) and 26 to 23 iterations, the same T; over 30 edits of example 1
+    /// and of example1-fine the mean from 78 to 60 ms and 170 to 138 ms, T within 0.7 ms on
+    /// example 1 but up to 0.3 % longer on 4 edits of the fine one (another local optimum).
+    /// The first round of a cold solve keeps `sqp`'s (1): at 3, example1-fine took 77
+    /// iterations instead of 43 and example3-free 360 instead of 180, to a worse route
     /// (6.3558 s instead of 6.2906 s).
     pub warm_hessian_interval: usize,
     /// The dense check uses this many times the optimisation grid's samples (at least 10).
@@ -640,16 +645,10 @@ fn solve_segment(
     control: Control,
 ) -> SegmentOutcome {
     let mut grid = uniform_grid(problem.samples);
-    let warm_sqp;
-    let sqp_settings = if warm {
-        warm_sqp = SqpSettings {
-            second_order_corrections: settings.warm_second_order_corrections,
-            hessian_interval: settings.warm_hessian_interval,
-            ..settings.sqp.clone()
-        };
-        &warm_sqp
-    } else {
-        &settings.sqp
+    let warm_sqp = SqpSettings {
+        second_order_corrections: settings.warm_second_order_corrections,
+        hessian_interval: settings.warm_hessian_interval,
+        ..settings.sqp.clone()
     };
     let mut current = start;
     let mut iterations = 0;
@@ -719,6 +718,13 @@ fn solve_segment(
                 ..rest
             },
             None => sqp::ActiveHint::default(),
+        };
+        // A refinement round starts at the last round's optimum, next to its own, as a warm
+        // re-solve does.
+        let sqp_settings = if warm || round > 0 {
+            &warm_sqp
+        } else {
+            &settings.sqp
         };
         let result = sqp::solve_from(&nlp, &x0, hint, sqp_settings, control.cancel, &mut observe);
         iterations += result.iterations;
