@@ -465,3 +465,34 @@ fn a_warm_re_solve_evaluates_the_hessian_every_third_step_to_the_same_t() {
         every.iterations
     );
 }
+
+#[test]
+fn a_warm_start_that_fails_falls_back_to_a_cold_solve() {
+    // A warm start the SQP cannot use (a NaN control point from a corrupted previous solution)
+    // ends unverified; the fallback solves cold and returns that verified result instead.
+    let problem = straight_problem(4, false);
+    let settings = PlanSettings {
+        parallel: false,
+        ..PlanSettings::default()
+    };
+    let cold = plan(&problem, &settings, None, Control::default());
+    assert_eq!(cold.status, PlanStatus::Converged);
+    let mut broken = cold.trajectory.clone();
+    broken.segments[0].path.control_mut()[5] = [f64::NAN; 4];
+    let without = PlanSettings {
+        cold_fallback: false,
+        ..settings.clone()
+    };
+    let failed = plan(&problem, &without, Some(&broken), Control::default());
+    assert!(!failed.status.is_success(), "{:?}", failed.status);
+    let rescued = plan(&problem, &settings, Some(&broken), Control::default());
+    assert_eq!(rescued.status, PlanStatus::Converged);
+    assert!(rescued.verification.holds);
+    assert!(
+        (rescued.trajectory.duration_s() - cold.trajectory.duration_s()).abs() < 1e-9,
+        "{} vs {}",
+        rescued.trajectory.duration_s(),
+        cold.trajectory.duration_s()
+    );
+    assert!(rescued.iterations >= cold.iterations);
+}

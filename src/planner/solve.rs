@@ -61,6 +61,11 @@ pub struct PlanSettings {
     /// full problem from that solution re-expressed with the full count. Richer profiles started
     /// cold stop in poorer local optima.
     pub coarse_motion_points: Option<usize>,
+    /// Where a warm re-solve ends without a verified trajectory, solve cold too and keep the
+    /// better. An edit can move the optimum far from the last one; over 36 warm edits of
+    /// example1-rich, 6 ended unverified or at a limit, and a cold solve of the same problem
+    /// verified 4 of them.
+    pub cold_fallback: bool,
 }
 
 impl Default for PlanSettings {
@@ -76,6 +81,7 @@ impl Default for PlanSettings {
             bowed_starts: false,
             parallel: true,
             coarse_motion_points: None,
+            cold_fallback: true,
         }
     }
 }
@@ -207,6 +213,55 @@ pub fn plan(
     control: Control,
 ) -> Plan {
     let started = Instant::now();
+    let first = plan_from(problem, settings, warm, control, started);
+    let warm_failed = warm.is_some_and(|w| structure_matches(problem, w))
+        && !first.status.is_success()
+        && first.status != PlanStatus::Cancelled;
+    if !(warm_failed && settings.cold_fallback) {
+        return first;
+    }
+    let cold = plan_from(problem, settings, None, control, started);
+    let (iterations, routes_tried) = (
+        first.iterations + cold.iterations,
+        first.routes_tried + cold.routes_tried,
+    );
+    // A cancelled fallback reports the cancel, as any cancelled solve does.
+    let mut best = if cold.status == PlanStatus::Cancelled || better(&cold, &first) {
+        cold
+    } else {
+        first
+    };
+    best.iterations = iterations;
+    best.routes_tried = routes_tried;
+    best.solve_time = started.elapsed();
+    best
+}
+
+/// Whether `a` beats `b` (see [`rank_cmp`]).
+fn better(a: &Plan, b: &Plan) -> bool {
+    rank_cmp(a, b) == std::cmp::Ordering::Less
+}
+
+/// Plans in order of preference: verified first, then the milder status, then the shorter T.
+fn rank_cmp(a: &Plan, b: &Plan) -> std::cmp::Ordering {
+    (!a.status.is_success())
+        .cmp(&!b.status.is_success())
+        .then(a.status.severity().cmp(&b.status.severity()))
+        .then(
+            a.trajectory
+                .duration_s()
+                .total_cmp(&b.trajectory.duration_s()),
+        )
+}
+
+/// [`plan`] from `warm` (if given) or cold, timed from `started`.
+fn plan_from(
+    problem: &Problem,
+    settings: &PlanSettings,
+    warm: Option<&Trajectory>,
+    control: Control,
+    started: Instant,
+) -> Plan {
     if warm.is_none() {
         if let Some(coarse) = settings
             .coarse_motion_points
@@ -265,17 +320,7 @@ pub fn plan(
             .collect()
     };
     let iterations = plans.iter().map(|p| p.iterations).sum();
-    // Best: verified first, then shortest.
-    plans.sort_by(|a, b| {
-        (!a.status.is_success())
-            .cmp(&!b.status.is_success())
-            .then(a.status.severity().cmp(&b.status.severity()))
-            .then(
-                a.trajectory
-                    .duration_s()
-                    .total_cmp(&b.trajectory.duration_s()),
-            )
-    });
+    plans.sort_by(rank_cmp);
     let mut best = match plans.into_iter().next() {
         Some(p) => p,
         None => unreachable!("there is always at least one candidate route"),
