@@ -25,7 +25,7 @@ pub struct PlanSettings {
     /// over a limit: 3 instead of 1 took 30 edits of example 1 from 995 to 801 iterations and of
     /// example1-fine from 1973 to 1215, T at most 0.1 ms longer; in the refinement rounds (with
     /// [`Self::warm_hessian_interval`]) it took example1-rich from 334 to 187 iterations, the
-    /// same T, and 4.6-4.9 s to 2.6-3.2 s (criterion, one thread). The first round of a cold
+    /// same T, and 4.3-4.9 s to 2.6-3.1 s (criterion, one thread). The first round of a cold
     /// solve keeps `sqp`'s (1): more there moved example 1 into its other local optimum
     /// (5.9548 s).
     pub warm_second_order_corrections: usize,
@@ -206,6 +206,8 @@ struct SegmentOutcome {
 /// Plans `problem`: the best verified trajectory over the candidate routes.
 ///
 /// `warm` is a previous solution to start from (used where its structure matches the problem).
+/// Where the warm solve ends without a verified trajectory, a cold solve follows (see
+/// [`PlanSettings::cold_fallback`]); the iterations and time reported cover both.
 pub fn plan(
     problem: &Problem,
     settings: &PlanSettings,
