@@ -166,8 +166,8 @@ fn example1_fine_converges_and_improves_on_the_paper_sizes() {
 
 #[test]
 fn example1_rich_within_three_percent_of_the_true_minimum() {
-    // Np 11 / Nm 32 on motion knots graded 0.8, 100 samples: reaches 5.436 s (+2.8 %) in about
-    // 256 SQP iterations.
+    // Np 9 / Nm 28 on motion knots graded 0.85, 80 samples: reaches 5.440 s (+2.9 %) in 320
+    // SQP iterations.
     let plan = solve("example1-rich");
     assert_verified(&plan, 5.288 * 1.03);
 }

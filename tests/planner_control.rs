@@ -496,3 +496,37 @@ fn a_warm_start_that_fails_falls_back_to_a_cold_solve() {
     );
     assert!(rescued.iterations >= cold.iterations);
 }
+
+#[test]
+fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
+    // Moving example1-rich's control point 9 up by 0.5 m once gave a QP step of −8960 on the
+    // duration (bounded below by −1): a huge row value had set the active-set method's
+    // tolerance, so its answer passed the method's check; the SQP took it, reached T = −76151 s
+    // and the dense check panicked. Such answers now go to the interior-point method.
+    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    let cold = plan(scene.problem(), &settings, None, Control::default());
+    // As the editor does on a drag: the solved path with the point moved, and pinned.
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[9][2] += 0.5;
+    let mut moved = scene.problem().clone();
+    moved.segments[0].path = Path::new(control).expect("a valid path");
+    moved.segments[0].pinned[9] = true;
+    let warm = plan(
+        &moved,
+        &settings,
+        Some(&cold.trajectory),
+        Control::default(),
+    );
+    let duration = warm.trajectory.duration_s();
+    assert!(
+        duration.is_finite() && duration > 1.0,
+        "T = {duration} ({:?})",
+        warm.status
+    );
+    assert!(!warm.status.is_success() || warm.verification.holds);
+}

@@ -14,8 +14,10 @@
 //! the previous subproblem's active set ([`ActiveSet`]), a solve takes a handful of steps.
 //!
 //! The result is checked before it is returned (feasibility, signs of the multipliers,
-//! stationarity); where the check fails, or the factors lose rank, the caller gets an error and
-//! can fall back to the interior-point method.
+//! stationarity). Where the check fails, the method starts once more from the active set it
+//! ended at, with fresh factors (their updates lose accuracy over many steps on nearly
+//! dependent rows); where that fails too, or the factors lose rank, the caller gets an error
+//! and can fall back to the interior-point method.
 
 use super::qp::{bounds_coincide, transpose, validate, Qp, QpError, QpSolution};
 
@@ -326,7 +328,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
         let l = cholesky(&p, n).ok_or(QpError::Numerical)?;
         let mut j = inverse_transpose_lower(&l, n);
         let lookup = |table: &[usize], i: usize| table.get(i).copied().unwrap_or(usize::MAX);
-        let start: Vec<usize> = guess
+        let mut start: Vec<usize> = guess
             .rows
             .iter()
             .map(|&i| lookup(&row_position, i))
@@ -344,26 +346,46 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             )
             .filter(|&c| c != usize::MAX)
             .collect();
-        iterations = dual_active_set(
-            &problem,
-            &constraints,
-            &q,
-            &start,
-            &mut j,
-            &mut x,
-            &mut multipliers,
-            &thresholds,
-            MAX_STEPS_PER_CONSTRAINT * (n + constraints.len()),
-        )?;
-        check(
-            &problem,
-            &p,
-            &q,
-            &x,
-            &multipliers,
-            &constraints,
-            &thresholds,
-        )?;
+        let max_steps = MAX_STEPS_PER_CONSTRAINT * (n + constraints.len());
+        for restart in [false, true] {
+            iterations += dual_active_set(
+                &problem,
+                &constraints,
+                &q,
+                &start,
+                &mut j,
+                &mut x,
+                &mut multipliers,
+                &thresholds,
+                max_steps,
+            )?;
+            let checked = check(
+                &problem,
+                &p,
+                &q,
+                &x,
+                &multipliers,
+                &constraints,
+                &thresholds,
+            );
+            if checked.is_ok() || restart {
+                checked?;
+                break;
+            }
+            // The factors' updates lose accuracy over many steps on nearly dependent rows, but
+            // the active set they end at is still a near-perfect guess: start from it once
+            // more, with fresh factors.
+            start = multipliers
+                .iter()
+                .map(|&(c, _)| match c {
+                    Constraint::Row(i) => row_position[i],
+                    Constraint::Upper(k) => upper_position[k],
+                    Constraint::Lower(k) => lower_position[k],
+                })
+                .collect();
+            j = inverse_transpose_lower(&l, n);
+            multipliers.clear();
+        }
     }
     // With every variable fixed (n = 0) there is nothing left to check: a row has no free
     // coefficient then, so it was settled by its sign above, and no bound is a constraint.

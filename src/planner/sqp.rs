@@ -21,6 +21,8 @@
 //! only where the rows must relax does the elastic QP go to an interior-point method
 //! ([`super::qp`], or Clarabel); see [`QpSolver`].
 
+use super::active_set::ActiveSet;
+use super::qp::QpSolution;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -814,8 +816,9 @@ fn solve_qp(region: &Region, rows: &Rows, kept: &[usize], hint: &ActiveHint) -> 
 ///
 /// It is first solved with every row hard (no elastic slack) by the dual active-set method,
 /// which is exact and cheap at the vertex-like points the SQP ends at. Where that QP is
-/// infeasible, or its row multipliers sum to more than the penalty (so that the elastic
-/// problem would relax the rows), the elastic QP goes to the interior-point method.
+/// infeasible, the elastic QP goes to the same method (with a little curvature on the slack);
+/// where its row multipliers sum to more than the penalty (so that the elastic problem would
+/// relax the rows), or either active-set solve fails, it goes to the interior-point method.
 fn solve_qp_dense(
     region: &Region,
     rows: &Rows,
@@ -854,8 +857,14 @@ fn solve_qp_dense(
     let (mut lower, mut upper): (Vec<f64>, Vec<f64>) =
         (0..n).map(|j| region.step_bounds(j)).unzip();
     let q = nlp.objective();
+    // The hint in the QP's own indices.
+    let guess = hint.map(|hint| local_guess(hint, kept, rows.values.len()));
+    // Whether the elastic QP goes to the active-set method too: where the hard QP is
+    // infeasible. Where the hard solve failed numerically the elastic one fails as well (21
+    // of 24 times on example1-rich, at several milliseconds each).
+    let mut elastic_active_set = false;
 
-    if let Some(hint) = hint {
+    if let Some(guess) = &guess {
         let hard: Vec<f64> = g
             .chunks_exact(width)
             .flat_map(|row| &row[..n])
@@ -869,39 +878,19 @@ fn solve_qp_dense(
             lower: &lower,
             upper: &upper,
         };
-        // The hint in the QP's own indices.
-        let mut local = vec![usize::MAX; rows.values.len()];
-        for (r, &i) in kept.iter().enumerate() {
-            local[i] = r;
-        }
-        let guess = super::active_set::ActiveSet {
-            rows: hint
-                .rows
-                .iter()
-                .filter_map(|&i| local.get(i).copied().filter(|&r| r != usize::MAX))
-                .chain(hint.linear.iter().map(|&r| kept.len() + r))
-                .collect(),
-            upper: hint.upper.clone(),
-            lower: hint.lower.clone(),
-        };
-        if let Ok((solution, active)) = super::active_set::solve(&hard_qp, &guess) {
-            let z = &solution.row_multipliers[..kept.len()];
-            if z.iter().sum::<f64>() <= penalty {
-                let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
-                    active.rows.iter().partition(|&&r| r < kept.len());
-                return Some(Step {
-                    d: solution.x,
-                    slack: 0.0,
-                    row_multipliers: significant_multipliers(kept, z),
-                    working: kept.to_vec(),
-                    active: ActiveHint {
-                        rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
-                        linear: linear.into_iter().map(|r| r - kept.len()).collect(),
-                        upper: active.upper,
-                        lower: active.lower,
-                    },
-                });
+        match super::active_set::solve(&hard_qp, guess) {
+            // An answer outside its bounds passed the method's check only because a huge row
+            // value set its tolerance (a warm start of example1-rich: a step of −8960 on the
+            // duration's bound of −1); the interior-point method takes it.
+            Ok((solution, _)) if !within_bounds(&solution.x, &lower, &upper) => {}
+            Ok((solution, active)) => {
+                let z = &solution.row_multipliers[..kept.len()];
+                if z.iter().sum::<f64>() <= penalty {
+                    return Some(active_set_step(solution, active, kept, n));
+                }
             }
+            Err(super::qp::QpError::Infeasible) => elastic_active_set = true,
+            Err(_) => {}
         }
     }
 
@@ -921,6 +910,52 @@ fn solve_qp_dense(
         lower: &lower,
         upper: &upper,
     };
+    if let Some(guess) = guess.filter(|_| elastic_active_set) {
+        // ε s² adds ε s to the penalty's weight: at most 1 % of it for slacks up to the
+        // larger of today's violation and 1 % (rows are normalised to their limits). The floor
+        // keeps the curvature within the model's own range (see `hessian_floor`).
+        let violation = kept.iter().map(|&i| rows.values[i]).fold(0.0_f64, f64::max);
+        let largest = (0..n).map(|i| p[i * width + i]).fold(0.0_f64, f64::max);
+        let epsilon = (0.01 * penalty / violation.max(0.01)).max(1e-6 * largest);
+        let mut curved = p.clone();
+        curved[n * width + n] = epsilon;
+        // The curvature makes the step that of the penalty μ + ε s. A proximal correction,
+        // ε (s − s₀)² / 2 about the last slack s₀ (the linear term μ − ε s₀), takes the error
+        // to ε |s − s₀|; each correction starts from the last active set.
+        let mut shifted = q.clone();
+        let mut solved = None;
+        let mut guess = guess;
+        for _ in 0..MAX_PROXIMAL_CORRECTIONS {
+            let elastic = super::qp::Qp {
+                hessian: &curved,
+                linear: &shifted,
+                ..qp
+            };
+            let Ok((solution, active)) = super::active_set::solve(&elastic, &guess) else {
+                solved = None;
+                break;
+            };
+            let slack = solution.x[n];
+            let previous = penalty - shifted[n];
+            let settled = epsilon * (slack - previous).abs() <= PROXIMAL_TOLERANCE * penalty;
+            shifted[n] = penalty - epsilon * slack;
+            guess = active.clone();
+            solved = Some((solution, active));
+            if settled {
+                break;
+            }
+        }
+        // The slack can gain the objective at most what the trust region allows: beyond that
+        // the answer is numerically broken (as above).
+        let gain: f64 = (0..n)
+            .map(|j| q[j].abs() * lower[j].abs().max(upper[j].abs()))
+            .sum();
+        let most_slack = (violation + gain / penalty) * (1.0 + 1e-6) + 1e-9;
+        let sound = |x: &[f64]| within_bounds(x, &lower, &upper) && x[n] <= most_slack;
+        if let Some((solution, active)) = solved.filter(|(solution, _)| sound(&solution.x)) {
+            return Some(active_set_step(solution, active, kept, n));
+        }
+    }
     let solution = super::qp::solve(&qp, &super::qp::QpSettings::default()).ok()?;
     let d = solution.x[..n].to_vec();
     let z = &solution.row_multipliers[..kept.len()];
@@ -932,6 +967,59 @@ fn solve_qp_dense(
         row_multipliers,
         working: kept.to_vec(),
     })
+}
+
+/// Most solves of the elastic QP by the active-set method (one, then proximal corrections).
+const MAX_PROXIMAL_CORRECTIONS: usize = 4;
+/// The proximal corrections stop once the penalty the step answers to is this close to μ.
+const PROXIMAL_TOLERANCE: f64 = 1e-7;
+
+/// Whether `x` lies within its bounds up to round-off.
+fn within_bounds(x: &[f64], lower: &[f64], upper: &[f64]) -> bool {
+    x.iter()
+        .zip(lower.iter().zip(upper))
+        .all(|(&v, (&lo, &hi))| {
+            v.is_finite() && v >= lo - 1e-6 * (1.0 + lo.abs()) && v <= hi + 1e-6 * (1.0 + hi.abs())
+        })
+}
+
+/// `hint` in the indices of the QP over the nonlinear rows `kept` (of `row_count`), then the
+/// linear ones.
+fn local_guess(hint: &ActiveHint, kept: &[usize], row_count: usize) -> ActiveSet {
+    let mut local = vec![usize::MAX; row_count];
+    for (r, &i) in kept.iter().enumerate() {
+        local[i] = r;
+    }
+    ActiveSet {
+        rows: hint
+            .rows
+            .iter()
+            .filter_map(|&i| local.get(i).copied().filter(|&r| r != usize::MAX))
+            .chain(hint.linear.iter().map(|&r| kept.len() + r))
+            .collect(),
+        upper: hint.upper.clone(),
+        lower: hint.lower.clone(),
+    }
+}
+
+/// The step of an active-set solution of the QP over the nonlinear rows `kept`, then the
+/// linear ones; its variables past the `n` of the step are the elastic slack, if any.
+fn active_set_step(solution: QpSolution, active: ActiveSet, kept: &[usize], n: usize) -> Step {
+    let z = &solution.row_multipliers[..kept.len()];
+    let (nonlinear, linear): (Vec<usize>, Vec<usize>) =
+        active.rows.iter().partition(|&&r| r < kept.len());
+    Step {
+        d: solution.x[..n].to_vec(),
+        slack: solution.x.get(n).map_or(0.0, |s| s.max(0.0)),
+        row_multipliers: significant_multipliers(kept, z),
+        working: kept.to_vec(),
+        active: ActiveHint {
+            rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
+            linear: linear.into_iter().map(|r| r - kept.len()).collect(),
+            upper: active.upper.into_iter().filter(|&j| j < n).collect(),
+            lower: active.lower.into_iter().filter(|&j| j < n).collect(),
+        },
+    }
 }
 
 /// Interior-point multipliers of inactive rows are tiny but not zero: keep the ones that

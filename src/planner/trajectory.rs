@@ -363,7 +363,8 @@ impl Trajectory {
         for (i, segment) in self.segments.iter().enumerate() {
             if t_s <= offset + segment.duration_s || i == last {
                 let mut sample = segment.sample(&self.vehicle, t_s - offset);
-                sample.t_s = t_s.clamp(0.0, self.duration_s());
+                // (`max`/`min`, not `clamp`: a broken duration must not panic here.)
+                sample.t_s = t_s.min(self.duration_s()).max(0.0);
                 sample.segment = i;
                 return sample;
             }
