@@ -18,7 +18,8 @@
 //! near activity and takes in any row its step would violate (constraint generation), so each
 //! QP sees tens of rows rather than hundreds. The QP goes first, with `s = 0`, to a dual
 //! active-set method started from the last subproblem's active set ([`super::active_set`]);
-//! only where the rows must relax does the elastic QP go to an interior-point method
+//! where that QP is infeasible the elastic one goes to the same method, and only where the
+//! rows must relax against the penalty (or the method fails) to an interior-point method
 //! ([`super::qp`], or Clarabel); see [`QpSolver`].
 
 use super::active_set::ActiveSet;
@@ -164,9 +165,10 @@ pub struct SqpSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum QpSolver {
     /// The dual active-set method of [`super::active_set`] on the QP with every row hard,
-    /// warm-started from the last subproblem's active set; the elastic QP by the dense
-    /// interior-point method of [`super::qp`] where the rows must relax, and Clarabel where
-    /// that does not converge.
+    /// warm-started from the last subproblem's active set, and on the elastic QP where that
+    /// one is infeasible; the elastic QP by the dense interior-point method of [`super::qp`]
+    /// where the rows must relax against the penalty or the active-set method fails, and
+    /// Clarabel where that does not converge.
     #[default]
     Dense,
     /// The dense interior-point method for every subproblem (Clarabel where it does not
