@@ -934,6 +934,7 @@ fn solve_qp_dense(
                 ..qp
             };
             let Ok((solution, active)) = super::active_set::solve(&elastic, &guess) else {
+                // An uncorrected answer answers to a penalty up to 1 % off: not kept.
                 solved = None;
                 break;
             };
