@@ -20,13 +20,15 @@ const DURATION_SLOT: usize = SLOTS - 1;
 const JET_INPUTS: usize = 15;
 type JetDual = Dual<JET_INPUTS>;
 
-/// The entries of `jets` that the rows read, in the order of [`jets_from_inputs`].
+/// The entries of `jets` that the rows read, in the order of [`jets_from_inputs`], by
+/// reference: a dual number over a sample's slots is 256 bytes, and copies of them cost more
+/// than the arithmetic that reads them.
 #[inline(always)]
-fn jet_inputs<S: Scalar>(jets: &FlatJets<S>) -> [S; JET_INPUTS] {
+fn jet_inputs<S: Scalar>(jets: &FlatJets<S>) -> [&S; JET_INPUTS] {
     std::array::from_fn(|k| match k {
-        0..=2 => jets.position[k][0],
-        3..=11 => jets.position[(k - 3) / 3][2 + (k - 3) % 3],
-        _ => jets.yaw[k - 12],
+        0..=2 => &jets.position[k][0],
+        3..=11 => &jets.position[(k - 3) / 3][2 + (k - 3) % 3],
+        _ => &jets.yaw[k - 12],
     })
 }
 
@@ -319,14 +321,6 @@ impl<'a> SegmentNlp<'a> {
         kinds
     }
 
-    /// The rows of one sample as dual numbers over its local slots, and the variable behind each
-    /// slot.
-    #[inline(always)]
-    fn sample_duals(&self, segment: &Segment, s: f64) -> ([Option<usize>; SLOTS], Vec<D>) {
-        let (slot_var, jets) = self.sample_jets(segment, s);
-        (slot_var, self.jet_rows(&jets))
-    }
-
     /// The flat outputs' time derivatives at one sample as dual numbers over its local slots,
     /// and the variable behind each slot.
     #[inline(always)]
@@ -345,16 +339,17 @@ impl<'a> SegmentNlp<'a> {
                 *is_var = true;
             }
         }
-        let motion: [D; 5] = std::array::from_fn(|k| {
-            let mut out = D::cst(0.0);
+        // (Filled in place: `array::from_fn` over 256-byte duals builds each one aside and
+        // copies it in.)
+        let mut motion = [D::cst(0.0); 5];
+        for (k, out) in motion.iter_mut().enumerate() {
             for j in 0..SUPPORT {
                 out.v += mb.d[k][j] * motion_ctrl[mb.first + j];
                 if motion_is_var[j] {
                     out.d[MOTION_SLOT + j] = mb.d[k][j];
                 }
             }
-            out
-        });
+        }
         // Path at λ(s), with its local variables and its dependence on λ.
         let lambda = motion[0];
         let pb = segment.path.basis().eval(lambda.v);
@@ -368,9 +363,9 @@ impl<'a> SegmentNlp<'a> {
                 }
             }
         }
-        let path: [[D; 4]; 5] = std::array::from_fn(|k| {
-            std::array::from_fn(|c| {
-                let mut out = D::cst(0.0);
+        let mut path = [[D::cst(0.0); 4]; 5];
+        for (k, outputs) in path.iter_mut().enumerate() {
+            for (c, out) in outputs.iter_mut().enumerate() {
                 let mut slope = 0.0;
                 for j in 0..SUPPORT {
                     let p = path_ctrl[pb.first + j][c];
@@ -384,32 +379,32 @@ impl<'a> SegmentNlp<'a> {
                 for j in 0..SUPPORT {
                     out.d[MOTION_SLOT + j] += slope * lambda.d[MOTION_SLOT + j];
                 }
-                out
-            })
-        });
+            }
+        }
         slot_var[DURATION_SLOT] = Some(l.duration_var);
         let duration = D::variable(segment.duration_s, DURATION_SLOT);
         (slot_var, compose(&path, &motion, duration))
     }
 
-    /// The rows of one sample from its flat outputs' time derivatives.
+    /// Visits the rows of one sample, in order, from its flat outputs' time derivatives (a
+    /// visitor rather than a `Vec`: one heap allocation a sample cost more than its pushes).
     #[inline(always)]
-    fn jet_rows<S: Scalar>(&self, jets: &FlatJets<S>) -> Vec<S> {
-        let mut rows = Vec::with_capacity(DYNAMIC_ROWS + self.colliders.len());
-        rows.extend(dynamic_rows(&self.problem.vehicle, jets));
+    fn visit_jet_rows<S: Scalar>(&self, jets: &FlatJets<S>, mut visit: impl FnMut(S)) {
+        for row in dynamic_rows(&self.problem.vehicle, jets) {
+            visit(row);
+        }
         let position = [
             jets.position[0][0],
             jets.position[1][0],
             jets.position[2][0],
         ];
         for collider in &self.colliders {
-            rows.push(clearance_row(
+            visit(clearance_row(
                 collider,
                 &position,
                 self.problem.vehicle_radius_m,
             ));
         }
-        rows
     }
 
     /// Gradient and Hessian of `Σ m·row` (weights `(row within the sample, m)`) with respect to
@@ -473,8 +468,8 @@ impl<'a> SegmentNlp<'a> {
     #[inline(always)]
     fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
         let scale = &self.layout.scale;
-        let (slot_var, duals) = self.sample_duals(segment, s);
-        for g in duals {
+        let (slot_var, jets) = self.sample_jets(segment, s);
+        self.visit_jet_rows(&jets, |g: D| {
             rows.push(
                 g.v + self.margin,
                 g.d.iter()
@@ -483,7 +478,7 @@ impl<'a> SegmentNlp<'a> {
                     .filter(|(_, d)| *d != 0.0)
                     .map(|(v, d)| (v, d * scale[v])),
             );
-        }
+        });
     }
 
     /// Rows per sample.
@@ -576,7 +571,7 @@ impl SegmentNlp<'_> {
             let values = inputs.map(|d| d.v);
             let (weight, jet_hessian) = self.jet_space_hessian(&values, &weights);
             // Gradient of φ = Σ_k (∂L/∂q_k) q_k over the slots.
-            let phi_gradient = |inputs: &[D; JET_INPUTS]| -> [f64; SLOTS] {
+            let phi_gradient = |inputs: &[&D; JET_INPUTS]| -> [f64; SLOTS] {
                 let mut g = [0.0; SLOTS];
                 for (w, q) in weight.iter().zip(inputs) {
                     for (gk, dk) in g.iter_mut().zip(&q.d) {
@@ -592,7 +587,7 @@ impl SegmentNlp<'_> {
                 .filter_map(|(k, v)| v.map(|v| (k, v)))
                 .collect();
             let dim = active.len();
-            let mut local = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+            let mut local = [0.0; SLOTS * SLOTS];
             // Jᵀ (∇²_q L) J, in physical slot units.
             let jacobian: Vec<[f64; JET_INPUTS]> = active
                 .iter()
@@ -606,7 +601,7 @@ impl SegmentNlp<'_> {
                 .collect();
             for r in 0..dim {
                 for c in 0..dim {
-                    local[(r, c)] = (0..JET_INPUTS)
+                    local[r * dim + c] = (0..JET_INPUTS)
                         .map(|a| weighted[r][a] * jacobian[c][a])
                         .sum();
                 }
@@ -629,17 +624,17 @@ impl SegmentNlp<'_> {
                     // In physical units of the row's slot per scaled unit of the column's.
                     let entry = (g1[kr] - g0[kr]) / step / scale[v];
                     if kr < MOTION_SLOT {
-                        local[(row, col)] += entry;
-                        local[(col, row)] += entry;
+                        local[row * dim + col] += entry;
+                        local[col * dim + row] += entry;
                     } else {
-                        local[(row, col)] += 0.5 * entry;
-                        local[(col, row)] += 0.5 * entry;
+                        local[row * dim + col] += 0.5 * entry;
+                        local[col * dim + row] += 0.5 * entry;
                     }
                 }
             }
             for (r, &(_, vr)) in active.iter().enumerate() {
                 for (c, &(_, vc)) in active.iter().enumerate() {
-                    hessian[vr * n + vc] += local[(r, c)] * scale[vr] * scale[vc];
+                    hessian[vr * n + vc] += local[r * dim + c] * scale[vr] * scale[vc];
                 }
             }
         }
@@ -692,7 +687,7 @@ impl Nlp for SegmentNlp<'_> {
             let motion = segment.motion.derivatives(s);
             let path = segment.path.derivatives(motion[0]);
             let jets = compose(&path, &motion, segment.duration_s);
-            values.extend(self.jet_rows(&jets).into_iter().map(|v| v + self.margin));
+            self.visit_jet_rows(&jets, |v: f64| values.push(v + self.margin));
         }
         values
     }

@@ -837,20 +837,19 @@ fn solve_qp_dense(
     let n = x.len();
     let linear = nlp.linear_rows();
     let m = kept.len() + linear.len();
-    // Rows over the step, with a last column for the elastic slack.
-    let width = n + 1;
-    let mut g = vec![0.0; m * width];
+    // Rows over the step; the elastic QP's, with a last column for the slack, are built from
+    // them only where it is solved (most subproblems end with the hard QP).
+    let mut hard = vec![0.0; m * n];
     let mut h = Vec::with_capacity(m);
     for (r, &i) in kept.iter().enumerate() {
-        let row = &mut g[r * width..(r + 1) * width];
+        let row = &mut hard[r * n..(r + 1) * n];
         for &(j, v) in rows.gradient(i) {
             row[j] += v;
         }
-        row[n] = -1.0;
         h.push(-rows.values[i]);
     }
     for (r, (a, rhs)) in linear.iter().enumerate() {
-        let row = &mut g[(kept.len() + r) * width..(kept.len() + r + 1) * width];
+        let row = &mut hard[(kept.len() + r) * n..(kept.len() + r + 1) * n];
         for &(j, v) in a {
             row[j] += v;
         }
@@ -867,11 +866,6 @@ fn solve_qp_dense(
     let mut elastic_active_set = false;
 
     if let Some(guess) = &guess {
-        let hard: Vec<f64> = g
-            .chunks_exact(width)
-            .flat_map(|row| &row[..n])
-            .copied()
-            .collect();
         let hard_qp = super::qp::Qp {
             hessian: &hessian.a,
             linear: q,
@@ -896,6 +890,14 @@ fn solve_qp_dense(
         }
     }
 
+    let width = n + 1;
+    let mut g = vec![0.0; m * width];
+    for r in 0..m {
+        g[r * width..r * width + n].copy_from_slice(&hard[r * n..(r + 1) * n]);
+        if r < kept.len() {
+            g[r * width + n] = -1.0;
+        }
+    }
     lower.push(0.0);
     upper.push(f64::INFINITY);
     let mut p = vec![0.0; width * width];
