@@ -741,19 +741,30 @@ fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
 /// result is row `k` of `L⁻¹`.
 #[inline(always)]
 fn inverse_transpose_lower(l: &[f64], n: usize) -> Vec<f64> {
-    // Row k of L⁻¹ solves yᵀ L = e_kᵀ, i.e. Lᵀ y = e_k (back substitution, y_i = 0 for i > k).
-    let mut out = vec![0.0; n * n];
-    for k in 0..n {
-        let y = &mut out[k * n..(k + 1) * n];
-        for i in (0..=k).rev() {
-            let mut v = if i == k { 1.0 } else { 0.0 };
-            for c in i + 1..=k {
-                v -= l[c * n + i] * y[c];
+    // Row k of L⁻¹ solves yᵀ L = e_kᵀ, i.e. Lᵀ y = e_k (back substitution, y_i = 0 for i > k):
+    // y_i = (δ_ik − Σ_{c = i+1..=k} l_ci y_c) / l_ii. Every k at once, entry i after entry i,
+    // with the sum taken over c in the same order for each k: the same bits as one k at a time,
+    // but the inner loop runs over k (contiguous in `rows`, vectorised) instead of being one
+    // chain of dependent subtractions.
+    // rows[c * n + k] = (row k of L⁻¹)_c, nonzero for c ≤ k only.
+    let mut rows = vec![0.0; n * n];
+    let mut acc = vec![0.0; n];
+    for i in (0..n).rev() {
+        acc[i..].iter_mut().for_each(|v| *v = 0.0);
+        acc[i] = 1.0;
+        for c in i + 1..n {
+            let lci = l[c * n + i];
+            let (acc_tail, y_tail) = (&mut acc[c..], &rows[c * n + c..(c + 1) * n]);
+            for (a, y) in acc_tail.iter_mut().zip(y_tail) {
+                *a -= lci * y;
             }
-            y[i] = v / l[i * n + i];
+        }
+        let pivot = l[i * n + i];
+        for (out, a) in rows[i * n + i..(i + 1) * n].iter_mut().zip(&acc[i..]) {
+            *out = a / pivot;
         }
     }
-    out
+    transpose(&rows, n, n)
 }
 
 #[cfg(test)]
