@@ -238,7 +238,9 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
         .iter()
         .map(|&r| qp.linear[r] + fixed_part(&qp.hessian[r * n_all..(r + 1) * n_all]))
         .collect();
-    let mut g = vec![0.0; m * n];
+    // (Built by pushes, every entry written once: a zeroed `m × n` block first costs a pass
+    // over memory, and fresh pages, for nothing.)
+    let mut g = Vec::with_capacity(m * n);
     let mut h = vec![0.0; m];
     let mut row_scale = vec![1.0; m];
     // Where each row, and each free variable's bounds, sit in `constraints`.
@@ -247,10 +249,8 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
     for i in 0..m {
         let full = &qp.rows[i * n_all..(i + 1) * n_all];
         let rhs = qp.rhs[i] - fixed_part(full);
+        g.extend(free.iter().map(|&j| full[j]));
         let row = &mut g[i * n..(i + 1) * n];
-        for (o, &j) in row.iter_mut().zip(&free) {
-            *o = full[j];
-        }
         let largest = row.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
         if largest == 0.0 {
             if rhs < 0.0 {

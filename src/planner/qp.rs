@@ -391,11 +391,9 @@ pub(super) fn bounds_coincide(lo: f64, hi: f64) -> bool {
 /// The column-major copy of the row-major `m × n` matrix `a`.
 #[inline(always)]
 pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
-    let mut out = vec![0.0; m * n];
-    for i in 0..m {
-        for j in 0..n {
-            out[j * m + i] = a[i * n + j];
-        }
+    let mut out = Vec::with_capacity(m * n);
+    for j in 0..n {
+        out.extend((0..m).map(|i| a[i * n + j]));
     }
     out
 }
