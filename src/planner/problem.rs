@@ -469,14 +469,24 @@ impl<'a> SegmentNlp<'a> {
     fn sample_rows(&self, segment: &Segment, s: f64, rows: &mut Rows) {
         let scale = &self.layout.scale;
         let (slot_var, jets) = self.sample_jets(segment, s);
+        // The slots that are variables, with their scales, once for the sample's rows.
+        let mut slots = [(0, 0, 0.0); SLOTS];
+        let mut count = 0;
+        for (k, v) in slot_var.iter().enumerate() {
+            if let Some(v) = *v {
+                slots[count] = (k, v, scale[v]);
+                count += 1;
+            }
+        }
+        let slots = &slots[..count];
+        rows.entries.reserve(self.rows_per_sample() * count);
         self.visit_jet_rows(&jets, |g: D| {
             rows.push(
                 g.v + self.margin,
-                g.d.iter()
-                    .zip(&slot_var)
-                    .filter_map(|(&d, v)| v.map(|v| (v, d)))
-                    .filter(|(_, d)| *d != 0.0)
-                    .map(|(v, d)| (v, d * scale[v])),
+                slots
+                    .iter()
+                    .filter(|&&(k, _, _)| g.d[k] != 0.0)
+                    .map(|&(k, v, scale)| (v, g.d[k] * scale)),
             );
         });
     }
