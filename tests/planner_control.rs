@@ -502,7 +502,7 @@ fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
     // Moving example1-rich's control point 9 up by 0.5 m once gave a QP step of −8960 on the
     // duration (bounded below by −1): a huge row value had set the active-set method's
     // tolerance, so its answer passed the method's check; the SQP took it, reached T = −76151 s
-    // and the dense check panicked. Such answers now go to the interior-point method.
+    // and the dense check panicked. Bounds are now held to their own size.
     let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
     let scene = quadplan::scene::load(&path).expect("example1-rich loads");
     let settings = PlanSettings {

@@ -169,6 +169,8 @@ const MAX_STEPS_PER_CONSTRAINT: usize = 3;
 /// Smallest factor by which a row's scaled feasibility tolerance is tightened for its own units
 /// (see `thresholds` in [`solve_portable`]).
 const ROW_TOLERANCE_FLOOR: f64 = 1e-4;
+/// Feasibility tolerance of a variable's bound, relative to the larger of the bound and 1.
+const BOUND_TOLERANCE: f64 = 1e-10;
 
 /// The constraints active at a solution, as indices of the QP: rows of `G x ≤ h`, and variables
 /// at their upper or lower bound. A solve may start from a guess of them.
@@ -306,11 +308,15 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
     // missing its own limit by far more (a rotor row at the end of a graded profile has
     // coefficients near 1e5): rows are held to the tolerance in the units they were given,
     // down to a floor that round-off in the scaled slacks cannot reach.
+    // A bound is held relative to its own size, not to the largest right-hand side: one huge
+    // row value (a broken warm start of example1-rich: 8.6e14) would otherwise let a step
+    // leave a bound of −1 by thousands and still pass the check.
     let thresholds: Vec<f64> = constraints
         .iter()
         .map(|&c| match c {
             Constraint::Row(i) => tolerance * row_scale[i].clamp(ROW_TOLERANCE_FLOOR, 1.0),
-            _ => tolerance,
+            Constraint::Upper(k) => BOUND_TOLERANCE * problem.hi[k].abs().max(1.0),
+            Constraint::Lower(k) => BOUND_TOLERANCE * problem.lo[k].abs().max(1.0),
         })
         .collect();
 
@@ -905,6 +911,24 @@ mod tests {
         assert!(residual <= 1e-9, "row missed by {residual:e}");
         assert_eq!(active.rows, vec![0]);
         assert!((s.row_multipliers[0] * 1e7 - 1e-11).abs() < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn a_bound_holds_beside_a_huge_right_hand_side() {
+        // min ½x² − 10x (minimiser x = 10) with x ≤ 1 and a far-off row x ≤ 1e15. A tolerance
+        // taken from the largest right-hand side (1e-10 · 1e15 = 1e5) would let x = 10 pass as
+        // feasible; a broken SQP iterate produced such a row and a step far past its bounds.
+        let qp = Qp {
+            hessian: &[1.0],
+            linear: &[-10.0],
+            rows: &[1.0],
+            rhs: &[1e15],
+            lower: &[f64::NEG_INFINITY],
+            upper: &[1.0],
+        };
+        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+        assert!(s.x[0] <= 1.0 + 1e-9, "x = {}", s.x[0]);
+        assert_eq!(active.upper, vec![0]);
     }
 
     #[test]

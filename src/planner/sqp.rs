@@ -875,10 +875,6 @@ fn solve_qp_dense(
             upper: &upper,
         };
         match super::active_set::solve(&hard_qp, guess) {
-            // An answer outside its bounds passed the method's check only because a huge row
-            // value set its tolerance (a warm start of example1-rich: a step of −8960 on the
-            // duration's bound of −1); the interior-point method takes it.
-            Ok((solution, _)) if !within_bounds(&solution.x, &lower, &upper) => {}
             Ok((solution, active)) => {
                 let z = &solution.row_multipliers[..kept.len()];
                 if z.iter().sum::<f64>() <= penalty {
@@ -951,13 +947,13 @@ fn solve_qp_dense(
             }
         }
         // The slack can gain the objective at most what the trust region allows: beyond that
-        // the answer is numerically broken (as above).
+        // the answer is numerically broken.
         let gain: f64 = (0..n)
             .map(|j| q[j].abs() * lower[j].abs().max(upper[j].abs()))
             .sum();
         let most_slack = (violation + gain / penalty) * (1.0 + 1e-6) + 1e-9;
-        let sound = |x: &[f64]| within_bounds(x, &lower, &upper) && x[n] <= most_slack;
-        if let Some((solution, active)) = solved.filter(|(solution, _)| sound(&solution.x)) {
+        if let Some((solution, active)) = solved.filter(|(solution, _)| solution.x[n] <= most_slack)
+        {
             return Some(active_set_step(solution, active, kept, n));
         }
     }
@@ -978,15 +974,6 @@ fn solve_qp_dense(
 const MAX_PROXIMAL_CORRECTIONS: usize = 4;
 /// The proximal corrections stop once the penalty the step answers to is this close to μ.
 const PROXIMAL_TOLERANCE: f64 = 1e-7;
-
-/// Whether `x` lies within its bounds up to round-off.
-fn within_bounds(x: &[f64], lower: &[f64], upper: &[f64]) -> bool {
-    x.iter()
-        .zip(lower.iter().zip(upper))
-        .all(|(&v, (&lo, &hi))| {
-            v.is_finite() && v >= lo - 1e-6 * (1.0 + lo.abs()) && v <= hi + 1e-6 * (1.0 + hi.abs())
-        })
-}
 
 /// `hint` in the indices of the QP over the nonlinear rows `kept` (of `row_count`), then the
 /// linear ones.
