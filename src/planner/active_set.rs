@@ -169,8 +169,9 @@ const MAX_STEPS_PER_CONSTRAINT: usize = 3;
 /// Smallest factor by which a row's scaled feasibility tolerance is tightened for its own units
 /// (see `thresholds` in [`solve_portable`]).
 const ROW_TOLERANCE_FLOOR: f64 = 1e-4;
-/// Feasibility tolerance of a variable's bound, relative to the larger of the bound and 1.
-const BOUND_TOLERANCE: f64 = 1e-10;
+/// Feasibility tolerance of a constraint, relative to its own size: a bound's (or 1), a row's
+/// right-hand side (or the largest bound).
+const FEASIBILITY_TOLERANCE: f64 = 1e-10;
 
 /// The constraints active at a solution, as indices of the QP: rows of `G x ≤ h`, and variables
 /// at their upper or lower bound. A solve may start from a guess of them.
@@ -292,31 +293,30 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
         lo,
         hi,
     };
-    let rhs_norm = problem
-        .h
+    // Each constraint is held to a tolerance of its own size, never to that of another: one
+    // huge row value (a broken warm start of example1-rich: 8.6e14) would otherwise let a step
+    // leave a bound of −1 by thousands and still pass the check. A row's slack carries the
+    // round-off of its product with x, which the bounds keep to their size.
+    let bound_norm = problem
+        .lo
         .iter()
-        .chain(
-            problem
-                .lo
-                .iter()
-                .chain(&problem.hi)
-                .filter(|v| v.is_finite()),
-        )
+        .chain(&problem.hi)
+        .filter(|v| v.is_finite())
         .fold(1.0_f64, |a, v| a.max(v.abs()));
-    let tolerance = 1e-10 * rhs_norm;
-    // A row scaled down by a large coefficient would hold to `tolerance` in scaled units while
-    // missing its own limit by far more (a rotor row at the end of a graded profile has
+    // A row scaled down by a large coefficient would hold to its tolerance in scaled units
+    // while missing its own limit by far more (a rotor row at the end of a graded profile has
     // coefficients near 1e5): rows are held to the tolerance in the units they were given,
     // down to a floor that round-off in the scaled slacks cannot reach.
-    // A bound is held relative to its own size, not to the largest right-hand side: one huge
-    // row value (a broken warm start of example1-rich: 8.6e14) would otherwise let a step
-    // leave a bound of −1 by thousands and still pass the check.
     let thresholds: Vec<f64> = constraints
         .iter()
         .map(|&c| match c {
-            Constraint::Row(i) => tolerance * row_scale[i].clamp(ROW_TOLERANCE_FLOOR, 1.0),
-            Constraint::Upper(k) => BOUND_TOLERANCE * problem.hi[k].abs().max(1.0),
-            Constraint::Lower(k) => BOUND_TOLERANCE * problem.lo[k].abs().max(1.0),
+            Constraint::Row(i) => {
+                FEASIBILITY_TOLERANCE
+                    * problem.h[i].abs().max(bound_norm)
+                    * row_scale[i].clamp(ROW_TOLERANCE_FLOOR, 1.0)
+            }
+            Constraint::Upper(k) => FEASIBILITY_TOLERANCE * problem.hi[k].abs().max(1.0),
+            Constraint::Lower(k) => FEASIBILITY_TOLERANCE * problem.lo[k].abs().max(1.0),
         })
         .collect();
 
