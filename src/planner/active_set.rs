@@ -932,6 +932,22 @@ mod tests {
     }
 
     #[test]
+    fn a_row_holds_beside_a_huge_right_hand_side() {
+        // As above with the near row as a row: x ≤ 1 and x ≤ 1e15, no bounds.
+        let qp = Qp {
+            hessian: &[1.0],
+            linear: &[-10.0],
+            rows: &[1.0, 1.0],
+            rhs: &[1.0, 1e15],
+            lower: &[f64::NEG_INFINITY],
+            upper: &[f64::INFINITY],
+        };
+        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+        assert!(s.x[0] <= 1.0 + 1e-9, "x = {}", s.x[0]);
+        assert_eq!(active.rows, vec![0]);
+    }
+
+    #[test]
     fn bounds_alone_clip_the_unconstrained_minimiser() {
         // min (x − 2)² + (y + 3)² on the box [−1, 1]²: no rows at all.
         let qp = Qp {
