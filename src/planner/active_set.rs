@@ -914,11 +914,12 @@ mod tests {
     }
 
     #[test]
-    fn a_bound_holds_beside_a_huge_right_hand_side() {
-        // min ½x² − 10x (minimiser x = 10) with x ≤ 1 and a far-off row x ≤ 1e15. A tolerance
-        // taken from the largest right-hand side (1e-10 · 1e15 = 1e5) would let x = 10 pass as
-        // feasible; a broken SQP iterate produced such a row and a step far past its bounds.
-        let qp = Qp {
+    fn a_constraint_holds_beside_a_huge_right_hand_side() {
+        // min ½x² − 10x (minimiser x = 10) with x ≤ 1, as a bound or as a row, beside a far-off
+        // row x ≤ 1e15. A tolerance taken from the largest right-hand side (1e-10 · 1e15 =
+        // 1e5) would let x = 10 pass as feasible; a broken SQP iterate produced such a row and
+        // a step far past its bounds.
+        let as_bound = Qp {
             hessian: &[1.0],
             linear: &[-10.0],
             rows: &[1.0],
@@ -926,25 +927,18 @@ mod tests {
             lower: &[f64::NEG_INFINITY],
             upper: &[1.0],
         };
-        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
-        assert!(s.x[0] <= 1.0 + 1e-9, "x = {}", s.x[0]);
-        assert_eq!(active.upper, vec![0]);
-    }
-
-    #[test]
-    fn a_row_holds_beside_a_huge_right_hand_side() {
-        // As above with the near row as a row: x ≤ 1 and x ≤ 1e15, no bounds.
-        let qp = Qp {
-            hessian: &[1.0],
-            linear: &[-10.0],
+        let as_row = Qp {
             rows: &[1.0, 1.0],
             rhs: &[1.0, 1e15],
-            lower: &[f64::NEG_INFINITY],
             upper: &[f64::INFINITY],
+            ..as_bound
         };
-        let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
-        assert!(s.x[0] <= 1.0 + 1e-9, "x = {}", s.x[0]);
-        assert_eq!(active.rows, vec![0]);
+        for (qp, bound) in [(as_bound, true), (as_row, false)] {
+            let (s, active) = solve(&qp, &ActiveSet::default()).expect("solves");
+            assert!(s.x[0] <= 1.0 + 1e-9, "x = {} (bound: {bound})", s.x[0]);
+            let held = if bound { &active.upper } else { &active.rows };
+            assert_eq!(held, &vec![0]);
+        }
     }
 
     #[test]
