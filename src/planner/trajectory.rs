@@ -229,16 +229,24 @@ pub fn compose<S: Scalar>(path: &[[S; 4]; 5], motion: &[S; 5], duration_s: S) ->
     let inv_t2 = inv_t * inv_t;
     let inv_t3 = inv_t2 * inv_t;
     let inv_t4 = inv_t2 * inv_t2;
+    // Motion-only factors, once for the four coordinates, each with its power of 1/T.
+    let m11 = l1 * inv_t;
+    let m22 = l1_2 * inv_t2;
+    let m21 = l2 * inv_t2;
+    let m33 = l1_2 * l1 * inv_t3;
+    let m32 = l1 * l2 * 3.0 * inv_t3;
+    let m31 = l3 * inv_t3;
+    let m44 = l1_2 * l1_2 * inv_t4;
+    let m43 = l1_2 * l2 * 6.0 * inv_t4;
+    let m42 = (l2 * l2 * 3.0 + l1 * l3 * 4.0) * inv_t4;
+    let m41 = l4 * inv_t4;
     let time_derivs = |c: usize| -> [S; 5] {
         let p = |k: usize| path[k][c];
-        let d1 = p(1) * l1;
-        let d2 = p(2) * l1_2 + p(1) * l2;
-        let d3 = p(3) * l1_2 * l1 + p(2) * l1 * l2 * 3.0 + p(1) * l3;
-        let d4 = p(4) * l1_2 * l1_2
-            + p(3) * l1_2 * l2 * 6.0
-            + p(2) * (l2 * l2 * 3.0 + l1 * l3 * 4.0)
-            + p(1) * l4;
-        [p(0), d1 * inv_t, d2 * inv_t2, d3 * inv_t3, d4 * inv_t4]
+        let d1 = p(1) * m11;
+        let d2 = p(2) * m22 + p(1) * m21;
+        let d3 = p(3) * m33 + p(2) * m32 + p(1) * m31;
+        let d4 = p(4) * m44 + p(3) * m43 + p(2) * m42 + p(1) * m41;
+        [p(0), d1, d2, d3, d4]
     };
     let yaw = time_derivs(3);
     FlatJets {
