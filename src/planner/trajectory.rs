@@ -229,7 +229,8 @@ pub fn compose<S: Scalar>(path: &[[S; 4]; 5], motion: &[S; 5], duration_s: S) ->
     let inv_t2 = inv_t * inv_t;
     let inv_t3 = inv_t2 * inv_t;
     let inv_t4 = inv_t2 * inv_t2;
-    // Motion-only factors, once for the four coordinates, each with its power of 1/T.
+    // Motion-only factors, once for the four coordinates, each with its power of 1/T: m_jk
+    // multiplies the k-th path derivative in the j-th time derivative.
     let m11 = l1 * inv_t;
     let m22 = l1_2 * inv_t2;
     let m21 = l2 * inv_t2;
