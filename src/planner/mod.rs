@@ -11,6 +11,7 @@ pub mod obstacles;
 pub mod problem;
 pub mod qp;
 pub mod routes;
+pub mod rows;
 pub mod solve;
 pub mod spline;
 pub mod sqp;

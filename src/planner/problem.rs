@@ -479,14 +479,12 @@ impl<'a> SegmentNlp<'a> {
             }
         }
         let slots = &slots[..count];
-        rows.entries.reserve(self.rows_per_sample() * count);
+        // One block per sample: its rows read the same slots.
+        rows.start_block(slots.iter().map(|&(_, v, _)| v));
         self.visit_jet_rows(&jets, |g: D| {
-            rows.push(
+            rows.push_dense(
                 g.v + self.margin,
-                slots
-                    .iter()
-                    .filter(|&&(k, _, _)| g.d[k] != 0.0)
-                    .map(|&(k, v, scale)| (v, g.d[k] * scale)),
+                slots.iter().map(|&(k, _, scale)| g.d[k] * scale),
             );
         });
     }
@@ -792,11 +790,9 @@ mod tests {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let (a, b) = (nlp.rows(&x), nlp.rows_portable(&x));
         assert_eq!(bits(&a.values), bits(&b.values));
-        assert_eq!(a.offsets, b.offsets);
         let entries = |r: &Rows| {
-            r.entries
-                .iter()
-                .map(|&(j, g)| (j, g.to_bits()))
+            (0..r.values.len())
+                .flat_map(|i| r.gradient(i).iter().map(move |(j, g)| (i, j, g.to_bits())))
                 .collect::<Vec<_>>()
         };
         assert_eq!(entries(&a), entries(&b));
@@ -851,7 +847,7 @@ mod tests {
                 let exact: f64 = rows
                     .gradient(i)
                     .iter()
-                    .filter(|(j, _)| *j == v)
+                    .filter(|&(j, _)| j == v)
                     .map(|(_, g)| g)
                     .sum();
                 let err = (fd - exact).abs() / (1.0 + exact.abs());
@@ -888,7 +884,7 @@ mod tests {
             let rows = nlp.rows(x);
             let mut g = vec![0.0; n];
             for &(i, m) in &multipliers {
-                for &(j, d) in rows.gradient(i) {
+                for (j, d) in rows.gradient(i).iter() {
                     g[j] += m * d;
                 }
             }

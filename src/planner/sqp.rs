@@ -24,6 +24,7 @@
 
 use super::active_set::ActiveSet;
 use super::qp::QpSolution;
+pub use super::rows::{RowGradient, Rows};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -55,54 +56,6 @@ const INITIAL_CURVATURE: f64 = 1e-4;
 /// Largest Lagrangian gradient, relative to the objective's, at a converged interior step. At
 /// genuine optima of the shipped scenes it is at most 5e-4.
 const KKT_RESIDUAL_MAX: f64 = 1e-2;
-
-/// Nonlinear inequality rows `g(x) ≤ 0` with sparse gradients.
-#[derive(Debug, Clone, Default)]
-pub struct Rows {
-    /// Row values.
-    pub values: Vec<f64>,
-    /// Start of each row's gradient entries in `entries` (length `values.len() + 1`).
-    pub offsets: Vec<usize>,
-    /// `(variable, ∂g/∂x)` pairs, row after row.
-    pub entries: Vec<(usize, f64)>,
-}
-
-impl Rows {
-    /// Empty rows with room reserved.
-    pub fn with_capacity(rows: usize, entries: usize) -> Self {
-        let mut offsets = Vec::with_capacity(rows + 1);
-        offsets.push(0);
-        Self {
-            values: Vec::with_capacity(rows),
-            offsets,
-            entries: Vec::with_capacity(entries),
-        }
-    }
-
-    /// Starts a new row with the given value; push its gradient entries next.
-    pub fn push(&mut self, value: f64, gradient: impl IntoIterator<Item = (usize, f64)>) {
-        if self.offsets.is_empty() {
-            self.offsets.push(0);
-        }
-        self.values.push(value);
-        self.entries.extend(gradient);
-        self.offsets.push(self.entries.len());
-    }
-
-    /// Gradient entries of row `i`.
-    pub fn gradient(&self, i: usize) -> &[(usize, f64)] {
-        &self.entries[self.offsets[i]..self.offsets[i + 1]]
-    }
-
-    /// Largest row value and its index (`None` when there are no rows).
-    pub fn max(&self) -> Option<(usize, f64)> {
-        self.values
-            .iter()
-            .copied()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-    }
-}
 
 /// The problem the SQP solves: minimise `cᵀx` subject to `g(x) ≤ 0`, `A x ≤ b`, `lo ≤ x ≤ hi`.
 pub trait Nlp {
@@ -335,12 +288,14 @@ pub fn solve_from(
         iteration += 1;
 
         let scaling = region_scaling(&rows, n);
+        let reach = unit_reach(&rows, &scaling);
         let region = Region {
             nlp,
             x: &x,
             hessian: &hessian,
             radius,
             scaling: &scaling,
+            reach: &reach,
             penalty,
             lo,
             hi,
@@ -435,12 +390,11 @@ pub fn solve_from(
             // it starts from that one's active set (the region's is an iteration older).
             let mut soc_hint = step.active.clone();
             for round in 0..settings.second_order_corrections {
-                let mut corrected: Vec<f64> = (0..rows.values.len())
-                    .map(|i| {
-                        let jd: f64 = rows.gradient(i).iter().map(|&(j, g)| g * base_d[j]).sum();
-                        base_values[i] - jd
-                    })
-                    .collect();
+                let mut corrected = vec![0.0; rows.values.len()];
+                rows.products(&base_d, &mut corrected);
+                for (c, v) in corrected.iter_mut().zip(&base_values) {
+                    *c = v - *c;
+                }
                 let soc_region = Region {
                     hint: &soc_hint,
                     ..region
@@ -482,10 +436,10 @@ pub fn solve_from(
         let mut y = vec![0.0; n];
         for &(row, m) in &step.row_multipliers {
             if row < trial_rows.values.len() {
-                for &(j, g) in trial_rows.gradient(row) {
+                for (j, g) in trial_rows.gradient(row).iter() {
                     y[j] += m * g;
                 }
-                for &(j, g) in rows.gradient(row) {
+                for (j, g) in rows.gradient(row).iter() {
                     y[j] -= m * g;
                 }
             }
@@ -621,6 +575,20 @@ fn convexify(n: usize, h: Vec<f64>) -> Vec<f64> {
     out
 }
 
+/// Per row, `Σ_j |∂g/∂x_j| · scaling_j`: the most the row's linearisation can move in a trust
+/// region of unit radius. A subproblem and its second-order corrections share it (the same
+/// gradients and scaling), so it is formed once per iterate.
+fn unit_reach(rows: &Rows, scaling: &[f64]) -> Vec<f64> {
+    (0..rows.values.len())
+        .map(|i| {
+            rows.gradient(i)
+                .iter()
+                .map(|(j, v)| v.abs() * scaling.get(j).copied().unwrap_or(1.0))
+                .sum::<f64>()
+        })
+        .collect()
+}
+
 /// Per-variable trust-region scaling: variables that move the near-active constraints strongly
 /// get a proportionally smaller box, so that one sensitive variable does not cap every step.
 fn region_scaling(rows: &Rows, n: usize) -> Vec<f64> {
@@ -629,7 +597,7 @@ fn region_scaling(rows: &Rows, n: usize) -> Vec<f64> {
         if g < -0.2 {
             continue;
         }
-        for &(j, v) in rows.gradient(i) {
+        for (j, v) in rows.gradient(i).iter() {
             if j < n {
                 norms[j] = norms[j].max(v.abs());
             }
@@ -713,6 +681,8 @@ struct Region<'a> {
     radius: f64,
     /// Per-variable share of the radius (see [`region_scaling`]).
     scaling: &'a [f64],
+    /// Per row, how far the row can move per unit of radius (see [`unit_reach`]).
+    reach: &'a [f64],
     /// The elastic slack's weight μ.
     penalty: f64,
     lo: &'a [f64],
@@ -745,19 +715,12 @@ impl Region<'_> {
 /// Interior-point cost grows with the rows, and at most a few dozen of the hundreds of sampled
 /// rows are ever near activity.
 fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step> {
-    let Region {
-        x, radius, scaling, ..
-    } = *region;
+    let Region { x, radius, .. } = *region;
     // Rows that can become active within the trust region, and how near they are.
     let mut candidates = Vec::new();
     let mut working = Vec::new();
-    for (i, &g) in rows.values.iter().enumerate() {
-        let reach: f64 = rows
-            .gradient(i)
-            .iter()
-            .map(|&(j, v)| v.abs() * scaling.get(j).copied().unwrap_or(1.0))
-            .sum::<f64>()
-            * radius;
+    for (i, (&g, &unit_reach)) in rows.values.iter().zip(region.reach).enumerate() {
+        let reach = unit_reach * radius;
         if g + reach < -1e-9 {
             continue;
         }
@@ -775,13 +738,7 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
         let tolerance = 1e-9 * (1.0 + step.slack);
         let before = candidates.len();
         candidates.retain(|&i| {
-            let linear: f64 = rows.values[i]
-                + rows
-                    .gradient(i)
-                    .iter()
-                    .filter(|(j, _)| *j < n)
-                    .map(|&(j, g)| g * step.d[j])
-                    .sum::<f64>();
+            let linear = rows.values[i] + rows.gradient(i).dot(&step.d[..n]);
             if linear > step.slack + tolerance {
                 working.push(i);
                 false
@@ -843,7 +800,7 @@ fn solve_qp_dense(
     let mut h = Vec::with_capacity(m);
     for (r, &i) in kept.iter().enumerate() {
         let row = &mut hard[r * n..(r + 1) * n];
-        for &(j, v) in rows.gradient(i) {
+        for (j, v) in rows.gradient(i).iter() {
             row[j] += v;
         }
         h.push(-rows.values[i]);
@@ -1055,7 +1012,7 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
         let mut entries = rows
             .gradient(i)
             .iter()
-            .copied()
+            .filter(|&(_, v)| v != 0.0)
             .chain(std::iter::once((slack, -1.0)));
         push_row(&mut entries, -rows.values[i]);
     }
@@ -1481,6 +1438,7 @@ mod tests {
         let rows = problem.rows(&x);
         let hessian = DenseSym::scaled_identity(2, 0.05);
         let scaling = [1.0, 1.0];
+        let reach = unit_reach(&rows, &scaling);
         let (lo, hi) = problem.bounds();
         for radius in [0.05, 0.5, 3.0] {
             let region = Region {
@@ -1489,6 +1447,7 @@ mod tests {
                 hessian: &hessian,
                 radius,
                 scaling: &scaling,
+                reach: &reach,
                 penalty: 1.0,
                 lo,
                 hi,
@@ -1529,6 +1488,7 @@ mod tests {
         let (lo, hi) = problem.bounds();
         for x in [[0.3, -0.2], [0.4, 1.6]] {
             let rows = problem.rows(&x);
+            let reach = unit_reach(&rows, &scaling);
             for (radius, penalty) in [(0.05, 1.0), (0.5, 10.0), (3.0, 1.0)] {
                 let region = Region {
                     nlp: &problem,
@@ -1536,6 +1496,7 @@ mod tests {
                     hessian: &hessian,
                     radius,
                     scaling: &scaling,
+                    reach: &reach,
                     penalty,
                     lo,
                     hi,
