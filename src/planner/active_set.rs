@@ -194,26 +194,75 @@ pub struct ActiveSet {
 /// released, before the usual additions. A good guess leaves a handful of steps to take; any
 /// guess gives the same answer.
 pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
+    solve_with_factors(qp, guess, None).map(|(solution, active, _)| (solution, active))
+}
+
+/// The factors a solve ended with, kept for a next solve of a QP with the same Hessian, the
+/// same fixed variables and the same constraints active at its start (a second-order
+/// correction, whose QP differs only in its right-hand sides, or a re-solve with rows added):
+/// that solve starts from them instead of factoring `P` and adding its guess one constraint at
+/// a time (on example1-rich, 57 additions of `O(n²)` each for 8 further steps).
+#[derive(Debug, Clone)]
+pub struct Factorization {
+    /// The free variables and `P` over them, which the factors belong to.
+    free: Vec<usize>,
+    hessian: Vec<f64>,
+    /// `P = L Lᵀ` (row-major), for a restart with fresh factors.
+    cholesky: Vec<f64>,
+    /// `J` and `R` (see [`Factors`]).
+    j: Vec<f64>,
+    r: Vec<f64>,
+    /// The active constraints in the order of `R`'s columns: a row by its scaled
+    /// coefficients (an offset into `row_coefficients`), a bound by its free variable.
+    active: Vec<Normal>,
+    row_coefficients: Vec<f64>,
+}
+
+/// An active constraint of a [`Factorization`], by what identifies it in another QP.
+#[derive(Debug, Clone, Copy)]
+enum Normal {
+    Row(usize),
+    Upper(usize),
+    Lower(usize),
+}
+
+/// [`solve`], started from the factors of an earlier solve where they fit this QP (the same
+/// Hessian and fixed variables, every constraint they hold active present in this QP among
+/// the guess), and returning its own factors for the next one. Where they do not fit, the
+/// solve factors afresh: the answer is the same either way.
+pub fn solve_with_factors(
+    qp: &Qp,
+    guess: &ActiveSet,
+    previous: Option<&Factorization>,
+) -> Result<(QpSolution, ActiveSet, Option<Factorization>), QpError> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { solve_avx2(qp, guess) };
+        return unsafe { solve_avx2(qp, guess, previous) };
     }
-    solve_portable(qp, guess)
+    solve_portable(qp, guess, previous)
 }
 
 /// [`solve_portable`] compiled for AVX2 (four lanes instead of two in its sweeps over rows and
 /// columns); without FMA contraction the results are the same bit for bit.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn solve_avx2(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
-    solve_portable(qp, guess)
+unsafe fn solve_avx2(
+    qp: &Qp,
+    guess: &ActiveSet,
+    previous: Option<&Factorization>,
+) -> Result<(QpSolution, ActiveSet, Option<Factorization>), QpError> {
+    solve_portable(qp, guess, previous)
 }
 
 /// The solver itself; everything it calls is inlined, so that [`solve_avx2`] compiles all of
 /// it for AVX2.
 #[inline(always)]
-fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpError> {
+fn solve_portable(
+    qp: &Qp,
+    guess: &ActiveSet,
+    previous: Option<&Factorization>,
+) -> Result<(QpSolution, ActiveSet, Option<Factorization>), QpError> {
     let (n_all, m) = validate(qp)?;
     // Variables whose bounds coincide are substituted out.
     let fixed: Vec<bool> = (0..n_all)
@@ -323,6 +372,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
     let mut x = vec![0.0; n];
     let mut multipliers: Vec<(Constraint, f64)> = Vec::new();
     let mut iterations = 0;
+    let mut kept = None;
     if n > 0 {
         // P = L Lᵀ; J = L⁻ᵀ (column-major), so that J Jᵀ = P⁻¹.
         let mut p = vec![0.0; n * n];
@@ -331,8 +381,6 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
                 p[a * n + b] = qp.hessian[r * n_all + c];
             }
         }
-        let l = cholesky(&p, n).ok_or(QpError::Numerical)?;
-        let mut j = inverse_transpose_lower(&l, n);
         let lookup = |table: &[usize], i: usize| table.get(i).copied().unwrap_or(usize::MAX);
         let mut start: Vec<usize> = guess
             .rows
@@ -352,6 +400,25 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             )
             .filter(|&c| c != usize::MAX)
             .collect();
+        let reused = previous.and_then(|f| {
+            f.fit(
+                &problem,
+                &free,
+                &p,
+                &constraints,
+                &start,
+                &upper_position,
+                &lower_position,
+            )
+        });
+        let (l, mut factors) = match reused {
+            Some(fit) => fit,
+            None => {
+                let l = cholesky(&p, n).ok_or(QpError::Numerical)?;
+                let j = inverse_transpose_lower(&l, n);
+                (l, Factors::new(n, j))
+            }
+        };
         let max_steps = MAX_STEPS_PER_CONSTRAINT * (n + constraints.len());
         for restart in [false, true] {
             iterations += dual_active_set(
@@ -359,7 +426,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
                 &constraints,
                 &q,
                 &start,
-                &mut j,
+                &mut factors,
                 &mut x,
                 &mut multipliers,
                 &thresholds,
@@ -376,6 +443,14 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
             );
             if checked.is_ok() || restart {
                 checked?;
+                kept = Some(Factorization::keep(
+                    &problem,
+                    free.clone(),
+                    p,
+                    l,
+                    factors,
+                    &constraints,
+                ));
                 break;
             }
             // The factors' updates lose accuracy over many steps on nearly dependent rows, but
@@ -389,7 +464,7 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
                     Constraint::Lower(k) => lower_position[k],
                 })
                 .collect();
-            j = inverse_transpose_lower(&l, n);
+            factors = Factors::new(n, inverse_transpose_lower(&l, n));
             multipliers.clear();
         }
     }
@@ -416,21 +491,31 @@ fn solve_portable(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet),
         row_multipliers,
         iterations,
     };
-    Ok((solution, active))
+    Ok((solution, active, kept))
 }
 
 /// The method's factors: `J = L⁻ᵀ Q` (column-major `n × n`) and the upper-triangular `R`
 /// (column-major, its first `q` columns in use), with `L⁻¹ N = Q [R; 0]` for the active normals
 /// `N`.
-struct Factors<'a> {
+struct Factors {
     n: usize,
-    j: &'a mut [f64],
+    j: Vec<f64>,
     r: Vec<f64>,
     /// Indices into the constraints, in the order of `R`'s columns.
     active: Vec<usize>,
 }
 
-impl Factors<'_> {
+impl Factors {
+    /// No constraint active: `J = L⁻ᵀ` as given.
+    fn new(n: usize, j: Vec<f64>) -> Self {
+        Self {
+            n,
+            j,
+            r: vec![0.0; n * n],
+            active: Vec::with_capacity(n),
+        }
+    }
+
     /// Makes the constraint whose projection is `d = Jᵀ n` active: rotates `d₂` onto its first
     /// entry and appends `d₁` to `R`.
     #[inline(always)]
@@ -441,7 +526,7 @@ impl Factors<'_> {
                 let (c, s) = rotation(d[k - 1], d[k]);
                 d[k - 1] = c * d[k - 1] + s * d[k];
                 d[k] = 0.0;
-                rotate_columns(self.j, n, k - 1, c, s);
+                rotate_columns(&mut self.j, n, k - 1, c, s);
             }
         }
         self.r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
@@ -466,7 +551,7 @@ impl Factors<'_> {
                 r[col * n + k] = c * a + s * b;
                 r[col * n + k + 1] = -s * a + c * b;
             }
-            rotate_columns(self.j, n, k, c, s);
+            rotate_columns(&mut self.j, n, k, c, s);
         }
         self.active.remove(at)
     }
@@ -516,6 +601,93 @@ impl Factors<'_> {
     }
 }
 
+impl Factorization {
+    /// The factors a solve ended with, and what identifies its active constraints in another
+    /// QP.
+    fn keep(
+        problem: &Reduced,
+        free: Vec<usize>,
+        hessian: Vec<f64>,
+        cholesky: Vec<f64>,
+        factors: Factors,
+        constraints: &[Constraint],
+    ) -> Self {
+        let n = problem.n;
+        let mut row_coefficients = Vec::new();
+        let active = factors
+            .active
+            .iter()
+            .map(|&index| match constraints[index] {
+                Constraint::Row(i) => {
+                    let offset = row_coefficients.len();
+                    row_coefficients.extend_from_slice(&problem.g[i * n..(i + 1) * n]);
+                    Normal::Row(offset)
+                }
+                Constraint::Upper(k) => Normal::Upper(k),
+                Constraint::Lower(k) => Normal::Lower(k),
+            })
+            .collect();
+        Self {
+            free,
+            hessian,
+            cholesky,
+            j: factors.j,
+            r: factors.r,
+            active,
+            row_coefficients,
+        }
+    }
+
+    /// The factors for this QP, with `L`, where they fit it: the same free variables and `P`,
+    /// and each active constraint found among the `start` constraints (a row with the same
+    /// scaled coefficients, a bound of the same variable). `None` where anything differs.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn fit(
+        &self,
+        problem: &Reduced,
+        free: &[usize],
+        hessian: &[f64],
+        constraints: &[Constraint],
+        start: &[usize],
+        upper_position: &[usize],
+        lower_position: &[usize],
+    ) -> Option<(Vec<f64>, Factors)> {
+        let n = problem.n;
+        if self.free != free || self.hessian != hessian {
+            return None;
+        }
+        let mut unmatched: Vec<usize> = start
+            .iter()
+            .copied()
+            .filter(|&c| matches!(constraints[c], Constraint::Row(_)))
+            .collect();
+        let mut active = Vec::with_capacity(self.active.len());
+        for &normal in &self.active {
+            let index = match normal {
+                Normal::Row(offset) => {
+                    let coefficients = &self.row_coefficients[offset..offset + n];
+                    let at = unmatched.iter().position(|&c| match constraints[c] {
+                        Constraint::Row(i) => &problem.g[i * n..(i + 1) * n] == coefficients,
+                        _ => false,
+                    })?;
+                    unmatched.swap_remove(at)
+                }
+                Normal::Upper(k) => *upper_position.get(k).filter(|&&c| c != usize::MAX)?,
+                Normal::Lower(k) => *lower_position.get(k).filter(|&&c| c != usize::MAX)?,
+            };
+            active.push(index);
+        }
+        let factors = Factors {
+            n,
+            j: self.j.clone(),
+            r: self.r.clone(),
+            active,
+        };
+        Some((self.cholesky.clone(), factors))
+    }
+}
+
 /// The method proper, with `J = L⁻ᵀ`; `start` are constraints to try first. On return `x` is the
 /// minimiser and `multipliers` holds the active constraints and their multipliers; the count of
 /// steps is returned.
@@ -526,21 +698,19 @@ fn dual_active_set(
     constraints: &[Constraint],
     linear: &[f64],
     start: &[usize],
-    j: &mut [f64],
+    factors: &mut Factors,
     x: &mut [f64],
     multipliers: &mut Vec<(Constraint, f64)>,
     thresholds: &[f64],
     max_steps: usize,
 ) -> Result<usize, QpError> {
     let n = problem.n;
-    let mut factors = Factors {
-        n,
-        j,
-        r: vec![0.0; n * n],
-        active: Vec::with_capacity(n),
-    };
     let mut u: Vec<f64> = Vec::with_capacity(n);
+    // The factors may come with constraints active already (see [`Factorization`]).
     let mut is_active = vec![false; constraints.len()];
+    for &index in &factors.active {
+        is_active[index] = true;
+    }
     let mut d = vec![0.0; n];
     let mut z = vec![0.0; n];
     let mut dual = vec![0.0; n];
@@ -559,7 +729,7 @@ fn dual_active_set(
         if is_active[index] || factors.active.len() == n {
             continue;
         }
-        problem.project(constraints[index], factors.j, &mut d);
+        problem.project(constraints[index], &factors.j, &mut d);
         let q = factors.active.len();
         let along: f64 = d[q..].iter().map(|v| v * v).sum();
         let total: f64 = d.iter().map(|v| v * v).sum();
@@ -621,7 +791,7 @@ fn dual_active_set(
                 return Err(QpError::NotConverged);
             }
             let q = factors.active.len();
-            problem.project(p, factors.j, &mut d);
+            problem.project(p, &factors.j, &mut d);
             // Primal direction z = J₂ d₂ and dual direction R⁻¹ d₁.
             z.iter_mut().for_each(|v| *v = 0.0);
             for (column, dk) in factors.j.chunks_exact(n).zip(&d).skip(q) {
@@ -834,6 +1004,70 @@ mod tests {
         assert!(active_rows > 60, "{active_rows} active rows");
     }
 
+    /// A second-order correction's QP (other right-hand sides, a row more) solved from the
+    /// first QP's factors gives the fresh solve's answer; where nothing needs to change, the
+    /// factors come back untouched (they were used, not rebuilt), and factors of another
+    /// Hessian are not used at all.
+    #[test]
+    fn a_solve_from_earlier_factors_matches_a_fresh_one() {
+        let mut reused = 0;
+        for (case, random) in random_qps(60, 0.05).iter().enumerate() {
+            let (n, m) = (random.n, random.m);
+            let (_, active, factors) =
+                solve_with_factors(&random.qp(), &ActiveSet::default(), None).expect("first");
+            let factors = factors.expect("factors of a QP with free variables");
+            // Right-hand sides moved by up to 1 %, and a row appended that the point keeps.
+            let mut g = random.g.clone();
+            g.extend((0..n).map(|j| 0.5 * (random.g[j] - random.g[n + j])));
+            let mut h: Vec<f64> = random
+                .h
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v * (1.0 + 0.01 * ((i % 3) as f64 - 1.0)))
+                .collect();
+            h.push(1e3);
+            let corrected = Qp {
+                rows: &g,
+                rhs: &h,
+                ..random.qp()
+            };
+            let (fresh, fresh_active) = solve(&corrected, &active).expect("fresh");
+            let (warm, warm_active, again) =
+                solve_with_factors(&corrected, &active, Some(&factors)).expect("warm");
+            for (x, y) in warm.x.iter().zip(&fresh.x) {
+                assert!((x - y).abs() <= 1e-9, "case {case}: {x} against {y}");
+            }
+            for (z, w) in warm.row_multipliers.iter().zip(&fresh.row_multipliers) {
+                assert!((z - w).abs() <= 1e-8 * (1.0 + w.abs()), "case {case}");
+            }
+            assert_eq!(warm.row_multipliers.len(), m + 1);
+            if warm.iterations == 0 && warm_active == active {
+                let again = again.expect("factors");
+                assert_eq!(again.j, factors.j, "case {case}: rebuilt, not reused");
+                assert_eq!(again.r, factors.r, "case {case}");
+                reused += 1;
+            }
+            assert_eq!(
+                (warm_active.rows.len(), warm_active.upper.len()),
+                (fresh_active.rows.len(), fresh_active.upper.len()),
+                "case {case}"
+            );
+            // Another Hessian: the old factors must not be used.
+            let p: Vec<f64> = random.p.iter().map(|v| 2.0 * v).collect();
+            let steeper = Qp {
+                hessian: &p,
+                ..corrected
+            };
+            let (fresh, _) = solve(&steeper, &active).expect("fresh, other Hessian");
+            let (warm, _, _) =
+                solve_with_factors(&steeper, &active, Some(&factors)).expect("warm, other Hessian");
+            for (x, y) in warm.x.iter().zip(&fresh.x) {
+                assert!((x - y).abs() <= 1e-9, "case {case}: {x} against {y}");
+            }
+        }
+        assert!(reused > 20, "{reused} of 60 reused their factors");
+    }
+
     #[test]
     fn the_vector_build_gives_the_same_bits() {
         // `solve` runs the AVX2 build where the CPU has it; both builds must agree exactly.
@@ -841,7 +1075,7 @@ mod tests {
             let qp = random.qp();
             let none = ActiveSet::default();
             let (a, a_set) = solve(&qp, &none).expect("solve");
-            let (b, b_set) = solve_portable(&qp, &none).expect("portable solve");
+            let (b, b_set, _) = solve_portable(&qp, &none, None).expect("portable solve");
             assert_eq!(a_set, b_set);
             assert_eq!(a.iterations, b.iterations);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -22,7 +22,7 @@
 //! rows must relax against the penalty (or the method fails) to an interior-point method
 //! ([`super::qp`], or Clarabel); see [`QpSolver`].
 
-use super::active_set::ActiveSet;
+use super::active_set::{ActiveSet, Factorization};
 use super::qp::QpSolution;
 pub use super::rows::{RowGradient, Rows};
 use clarabel::algebra::CscMatrix;
@@ -301,8 +301,9 @@ pub fn solve_from(
             hi,
             qp_solver: settings.qp_solver,
             hint: &hint,
+            factors: None,
         };
-        let Some(step) = solve_subproblem(&region, &rows, &[]) else {
+        let Some(mut step) = solve_subproblem(&region, &rows, &[]) else {
             // Try a smaller region once before giving up.
             radius *= 0.1;
             if radius < 1e-10 {
@@ -389,6 +390,8 @@ pub fn solve_from(
             // A correction's QP differs from the one it corrects only in the rows' values, so
             // it starts from that one's active set (the region's is an iteration older).
             let mut soc_hint = step.active.clone();
+            // For the same reason its QP starts from that one's factors.
+            let mut soc_factors = step.factors.take();
             for round in 0..settings.second_order_corrections {
                 let mut corrected = vec![0.0; rows.values.len()];
                 rows.products(&base_d, &mut corrected);
@@ -397,6 +400,7 @@ pub fn solve_from(
                 }
                 let soc_region = Region {
                     hint: &soc_hint,
+                    factors: soc_factors.as_ref(),
                     ..region
                 };
                 // The corrected rows share the iterate's gradients: swap their values in for
@@ -423,6 +427,7 @@ pub fn solve_from(
                 base_d = soc.d;
                 base_values = soc_values;
                 soc_hint = soc.active;
+                soc_factors = soc.factors;
             }
         }
         hint = step.active.clone();
@@ -639,6 +644,9 @@ struct Step {
     working: Vec<usize>,
     /// The constraints active at the step (where the solver reports them).
     active: ActiveHint,
+    /// The factors of its hard QP's active-set solve, for a QP that differs from it only in
+    /// the right-hand sides or by added rows (see [`Factorization`]).
+    factors: Option<Factorization>,
 }
 
 /// The constraints active at a subproblem's solution, by their indices in the NLP: the next
@@ -690,6 +698,8 @@ struct Region<'a> {
     qp_solver: QpSolver,
     /// Where the subproblem's active-set solve starts.
     hint: &'a ActiveHint,
+    /// Factors to start the active-set solve from, where they fit its QP.
+    factors: Option<&'a Factorization>,
 }
 
 impl Region<'_> {
@@ -732,8 +742,15 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
     }
     let n = x.len();
     let mut hint = region.hint.clone();
+    let mut factors: Option<Factorization> = None;
     for _ in 0..WORKING_SET_ROUNDS {
-        let step = solve_qp(region, rows, &working, &hint)?;
+        // A re-solve with more rows starts from the last solve's factors (the first from the
+        // region's, if any).
+        let round = Region {
+            factors: factors.as_ref().or(region.factors),
+            ..*region
+        };
+        let mut step = solve_qp(&round, rows, &working, &hint)?;
         hint = step.active.clone();
         let tolerance = 1e-9 * (1.0 + step.slack);
         let before = candidates.len();
@@ -750,11 +767,16 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
             working.sort_unstable();
             return Some(Step { working, ..step });
         }
+        factors = step.factors.take();
     }
     // Still growing after every round: solve once with every candidate.
     working.extend(candidates);
     working.sort_unstable();
-    let step = solve_qp(region, rows, &working, &hint)?;
+    let round = Region {
+        factors: factors.as_ref().or(region.factors),
+        ..*region
+    };
+    let step = solve_qp(&round, rows, &working, &hint)?;
     Some(Step { working, ..step })
 }
 
@@ -831,11 +853,12 @@ fn solve_qp_dense(
             lower: &lower,
             upper: &upper,
         };
-        match super::active_set::solve(&hard_qp, guess) {
-            Ok((solution, active)) => {
+        match super::active_set::solve_with_factors(&hard_qp, guess, region.factors) {
+            Ok((solution, active, factors)) => {
                 let z = &solution.row_multipliers[..kept.len()];
                 if z.iter().sum::<f64>() <= penalty {
-                    return Some(active_set_step(solution, active, kept, n));
+                    let step = active_set_step(solution, active, kept, n);
+                    return Some(Step { factors, ..step });
                 }
             }
             Err(super::qp::QpError::Infeasible) => elastic_active_set = true,
@@ -924,6 +947,7 @@ fn solve_qp_dense(
         active: ActiveHint::of_rows(&row_multipliers),
         row_multipliers,
         working: kept.to_vec(),
+        factors: None,
     })
 }
 
@@ -962,6 +986,7 @@ fn active_set_step(solution: QpSolution, active: ActiveSet, kept: &[usize], n: u
         slack: solution.x.get(n).map_or(0.0, |s| s.max(0.0)),
         row_multipliers: significant_multipliers(kept, z),
         working: kept.to_vec(),
+        factors: None,
         active: ActiveHint {
             rows: nonlinear.into_iter().map(|r| kept[r]).collect(),
             linear: linear.into_iter().map(|r| r - kept.len()).collect(),
@@ -1061,6 +1086,7 @@ fn solve_qp_clarabel(region: &Region, rows: &Rows, kept: &[usize]) -> Option<Ste
         active: ActiveHint::of_rows(&row_multipliers),
         row_multipliers,
         working: kept.to_vec(),
+        factors: None,
     })
 }
 
@@ -1453,6 +1479,7 @@ mod tests {
                 hi,
                 qp_solver: QpSolver::Dense,
                 hint: &ActiveHint::default(),
+                factors: None,
             };
             let all: Vec<usize> = (0..rows.values.len()).collect();
             let full = solve_qp(&region, &rows, &all, &ActiveHint::default()).expect("full QP");
@@ -1502,6 +1529,7 @@ mod tests {
                     hi,
                     qp_solver: QpSolver::Dense,
                     hint: &ActiveHint::default(),
+                    factors: None,
                 };
                 let all: Vec<usize> = (0..rows.values.len()).collect();
                 let dense = solve_qp_dense(&region, &rows, &all, Some(&ActiveHint::default()))
