@@ -279,12 +279,8 @@ fn solve_portable(
             }
         })
         .collect();
-    let fixed_part = |row: &[f64]| -> f64 {
-        (0..n_all)
-            .filter(|&j| fixed[j])
-            .map(|j| row[j] * x_all[j])
-            .sum()
-    };
+    let fixed_list: Vec<usize> = (0..n_all).filter(|&j| fixed[j]).collect();
+    let fixed_part = |row: &[f64]| -> f64 { fixed_list.iter().map(|&j| row[j] * x_all[j]).sum() };
     // q over the free variables, with the fixed ones' cross terms.
     let q: Vec<f64> = free
         .iter()

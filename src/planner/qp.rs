@@ -367,7 +367,7 @@ pub(super) fn validate(qp: &Qp) -> Result<(usize, usize), QpError> {
     {
         return Err(QpError::BadData);
     }
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let finite = |v: &[f64]| all_finite(v);
     if !finite(qp.hessian) || !finite(qp.linear) || !finite(qp.rows) || !finite(qp.rhs) {
         return Err(QpError::BadData);
     }
@@ -388,12 +388,40 @@ pub(super) fn bounds_coincide(lo: f64, hi: f64) -> bool {
     lo.is_finite() && hi.is_finite() && hi - lo <= 1e-13 * (1.0 + lo.abs().max(hi.abs()))
 }
 
-/// The column-major copy of the row-major `m × n` matrix `a`.
+/// Whether every entry is finite. `0 · x` is zero for a finite `x` and NaN otherwise, and NaN
+/// survives a sum: four running sums of them vectorise, where a test with an early exit does
+/// not (it cost 4 % of the active-set method's time on example1-rich).
+#[inline(always)]
+pub(super) fn all_finite(v: &[f64]) -> bool {
+    let mut sums = [0.0; 4];
+    let chunks = v.chunks_exact(4);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for (s, x) in sums.iter_mut().zip(chunk) {
+            *s += 0.0 * x;
+        }
+    }
+    let total = sums.iter().sum::<f64>() + tail.iter().map(|x| 0.0 * x).sum::<f64>();
+    total == 0.0
+}
+
+/// Rows per tile of [`transpose`].
+const TRANSPOSE_TILE: usize = 8;
+
+/// The column-major copy of the row-major `m × n` matrix `a`, a tile of rows at a time: one
+/// column at a time over all rows read a cache line per entry (10 % of the active-set method's
+/// time on example1-rich).
 #[inline(always)]
 pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(m * n);
-    for j in 0..n {
-        out.extend((0..m).map(|i| a[i * n + j]));
+    let mut out = vec![0.0; m * n];
+    for first in (0..m).step_by(TRANSPOSE_TILE) {
+        let last = (first + TRANSPOSE_TILE).min(m);
+        for j in 0..n {
+            let column = &mut out[j * m + first..j * m + last];
+            for (i, o) in (first..last).zip(column) {
+                *o = a[i * n + j];
+            }
+        }
     }
     out
 }
@@ -665,6 +693,29 @@ mod tests {
 
     fn solve_default(qp: &Qp) -> QpSolution {
         solve(qp, &QpSettings::default()).expect("solves")
+    }
+
+    #[test]
+    fn finiteness_and_transposition_of_every_shape() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[1.0, -2.0, 3e300, -0.0, 5.0]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for at in 0..7 {
+                let mut v = vec![1.5; 7];
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
+        for (m, n) in [(0, 3), (1, 1), (7, 3), (8, 5), (13, 4), (17, 9)] {
+            let a: Vec<f64> = (0..m * n).map(|k| k as f64).collect();
+            let t = transpose(&a, m, n);
+            for i in 0..m {
+                for j in 0..n {
+                    assert_eq!(t[j * m + i], a[i * n + j], "{m} × {n}: ({i}, {j})");
+                }
+            }
+            assert_eq!(t.len(), m * n);
+        }
     }
 
     #[test]
