@@ -37,16 +37,6 @@ impl<'a> RowGradient<'a> {
         }
         sum
     }
-
-    /// Number of stored entries.
-    pub fn len(&self) -> usize {
-        self.columns.len()
-    }
-
-    /// Whether the row has no entries.
-    pub fn is_empty(&self) -> bool {
-        self.columns.is_empty()
-    }
 }
 
 /// A block of rows over the same columns.
@@ -145,37 +135,34 @@ impl Rows {
     /// gathered once, then every row's coefficients run through in column order.
     pub fn products(&self, d: &[f64], out: &mut [f64]) {
         let mut gathered: Vec<f64> = Vec::new();
-        let mut row = 0;
         for (b, block) in self.blocks.iter().enumerate() {
+            let first = block.first_row as usize;
             let end = self
                 .blocks
                 .get(b + 1)
                 .map_or(self.values.len(), |next| next.first_row as usize);
             let (start, width) = (block.columns as usize, block.width as usize);
             let columns = &self.columns[start..start + width];
-            // A column past d's length contributes nothing, as in `RowGradient::dot`; it is
-            // dropped from the sum rather than added as zero, so the bits match.
-            let all_inside = columns.iter().all(|&j| (j as usize) < d.len());
-            gathered.clear();
-            gathered.extend(
-                columns
-                    .iter()
-                    .map(|&j| d.get(j as usize).copied().unwrap_or(0.0)),
-            );
-            for (i, slot) in out.iter_mut().enumerate().take(end).skip(row) {
-                let offset = self.coefficient_offset(i, *block);
-                let coefficients = &self.coefficients[offset..offset + width];
-                *slot = if all_inside {
-                    let mut sum = 0.0;
-                    for (v, dj) in coefficients.iter().zip(&gathered) {
-                        sum += v * dj;
-                    }
-                    sum
-                } else {
-                    self.gradient(i).dot(d)
-                };
+            if columns.iter().any(|&j| (j as usize) >= d.len()) {
+                // A column past d's length adds nothing (see `RowGradient::dot`).
+                for (i, slot) in out.iter_mut().enumerate().take(end).skip(first) {
+                    *slot = self.gradient(i).dot(d);
+                }
+                continue;
             }
-            row = end;
+            gathered.clear();
+            gathered.extend(columns.iter().map(|&j| d[j as usize]));
+            for (i, slot) in out.iter_mut().enumerate().take(end).skip(first) {
+                let offset = self.coefficient_offset(i, *block);
+                let mut sum = 0.0;
+                for (v, dj) in self.coefficients[offset..offset + width]
+                    .iter()
+                    .zip(&gathered)
+                {
+                    sum += v * dj;
+                }
+                *slot = sum;
+            }
         }
     }
 

@@ -24,7 +24,7 @@
 
 use super::active_set::{ActiveSet, Factorization};
 use super::qp::QpSolution;
-pub use super::rows::{RowGradient, Rows};
+pub use super::rows::Rows;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
@@ -741,16 +741,19 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
         }
     }
     let n = x.len();
+    // A re-solve with more rows starts from the last solve's factors (the first from the
+    // region's, if any).
+    let solve_round = |working: &[usize], hint: &ActiveHint, factors: Option<&Factorization>| {
+        let round = Region {
+            factors: factors.or(region.factors),
+            ..*region
+        };
+        solve_qp(&round, rows, working, hint)
+    };
     let mut hint = region.hint.clone();
     let mut factors: Option<Factorization> = None;
     for _ in 0..WORKING_SET_ROUNDS {
-        // A re-solve with more rows starts from the last solve's factors (the first from the
-        // region's, if any).
-        let round = Region {
-            factors: factors.as_ref().or(region.factors),
-            ..*region
-        };
-        let mut step = solve_qp(&round, rows, &working, &hint)?;
+        let mut step = solve_round(&working, &hint, factors.as_ref())?;
         hint = step.active.clone();
         let tolerance = 1e-9 * (1.0 + step.slack);
         let before = candidates.len();
@@ -772,11 +775,7 @@ fn solve_subproblem(region: &Region, rows: &Rows, seed: &[usize]) -> Option<Step
     // Still growing after every round: solve once with every candidate.
     working.extend(candidates);
     working.sort_unstable();
-    let round = Region {
-        factors: factors.as_ref().or(region.factors),
-        ..*region
-    };
-    let step = solve_qp(&round, rows, &working, &hint)?;
+    let step = solve_round(&working, &hint, factors.as_ref())?;
     Some(Step { working, ..step })
 }
 
