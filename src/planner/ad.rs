@@ -301,11 +301,7 @@ impl<S: Scalar> Jet2<S> {
     /// `atan2(y, x)` with its time derivatives, valid wherever `(x, y) ≠ 0`.
     #[inline(always)]
     pub fn atan2(y: Self, x: Self) -> Self {
-        let angle = S::chain(
-            y.v.value().atan2(x.v.value()),
-            &[y.v, x.v],
-            &atan2_partials(y.v.value(), x.v.value()),
-        );
+        let angle = atan2(y.v, x.v);
         let r2 = x.v * x.v + y.v * y.v;
         let num = x.v * y.d1 - y.v * x.d1;
         let d1 = num / r2;
@@ -314,6 +310,16 @@ impl<S: Scalar> Jet2<S> {
         let d2 = (num_dot - d1 * r2_dot) / r2;
         Self { v: angle, d1, d2 }
     }
+}
+
+/// `atan2(y, x)` of two scalars, with its derivative (the value part of [`Jet2::atan2`]).
+#[inline(always)]
+pub fn atan2<S: Scalar>(y: S, x: S) -> S {
+    S::chain(
+        y.value().atan2(x.value()),
+        &[y, x],
+        &atan2_partials(y.value(), x.value()),
+    )
 }
 
 #[inline(always)]

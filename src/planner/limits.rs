@@ -59,6 +59,8 @@ impl std::fmt::Display for LimitKind {
 
 /// Number of dynamic rows per sample: 4 upper rotor rows, 4 lower rotor rows, 2 pitch, 2 roll.
 pub const DYNAMIC_ROWS: usize = 12;
+/// The first of the dynamic rows that read only the attitude (pitch and roll, both ways).
+pub const ATTITUDE_ROW: usize = 8;
 
 /// The dynamic limit that a row index (0..DYNAMIC_ROWS) stands for.
 pub fn dynamic_row_kind(vehicle: &Vehicle, row: usize) -> LimitKind {
@@ -103,6 +105,20 @@ pub fn dynamic_rows<S: Scalar>(vehicle: &Vehicle, jets: &FlatJets<S>) -> [S; DYN
         gamma - 1.0,
         -gamma - 1.0,
     ]
+}
+
+/// The attitude rows of [`dynamic_rows`] (rows [`ATTITUDE_ROW`] on), to the bit, from the
+/// acceleration and yaw alone.
+#[inline(always)]
+pub fn attitude_rows<S: Scalar>(
+    vehicle: &Vehicle,
+    jets: &FlatJets<S>,
+) -> [S; DYNAMIC_ROWS - ATTITUDE_ROW] {
+    let accel = std::array::from_fn(|c| jets.position[c][2]);
+    let (pitch, roll) = vehicle.attitude(accel, jets.yaw[0]);
+    let beta = pitch / vehicle.pitch_max_rad;
+    let gamma = roll / vehicle.roll_max_rad;
+    [beta - 1.0, -beta - 1.0, gamma - 1.0, -gamma - 1.0]
 }
 
 /// Clearance row `(radius − signed_distance)/1 m` for the vehicle centre at `position`.

@@ -249,6 +249,21 @@ impl Vehicle {
         ]
     }
 
+    /// Pitch and roll (eq. 11b) from the acceleration and yaw alone: the value parts of
+    /// [`Self::rotor_state`]'s, by the same operations in the same order, so to the bit (a
+    /// test checks it). The attitude limits need nothing else, and the Hessian of a sample
+    /// whose only weighted rows are those limits costs a fraction of the rotor state's.
+    #[inline(always)]
+    pub fn attitude<S: Scalar>(&self, accel: [S; 3], yaw: S) -> (S, S) {
+        let [ax, ay, az] = accel;
+        let (ca, sa) = (yaw.cos(), yaw.sin());
+        let lift = az + self.gravity_mps2;
+        let u1 = (ax * ax + ay * ay + lift * lift).sqrt();
+        let pitch = super::ad::atan2(ax * ca + ay * sa, lift);
+        let roll = ((ax * sa - ay * ca) / u1).asin();
+        (pitch, roll)
+    }
+
     /// Pitch, roll, equivalent inputs and squared rotor speeds from the flat outputs.
     ///
     /// `accel_jets[c]` holds (acceleration, jerk, snap) of world axis c; `yaw` holds (α, α̇, α̈).

@@ -2,7 +2,10 @@
 //! decision variables, how they are scaled, the sample grid and the constraint rows.
 
 use super::ad::{Dual, Scalar};
-use super::limits::{clearance_row, dynamic_row_kind, dynamic_rows, LimitKind, DYNAMIC_ROWS};
+use super::limits::{
+    attitude_rows, clearance_row, dynamic_row_kind, dynamic_rows, LimitKind, ATTITUDE_ROW,
+    DYNAMIC_ROWS,
+};
 use super::model::Vehicle;
 use super::obstacles::{Collider, Obstacle};
 use super::spline::SUPPORT;
@@ -18,7 +21,6 @@ const DURATION_SLOT: usize = SLOTS - 1;
 /// The jet entries the rows read: position (clearance), acceleration, jerk and snap (attitude
 /// and rotor speeds) of each axis, and yaw with its first two derivatives.
 const JET_INPUTS: usize = 15;
-type JetDual = Dual<JET_INPUTS>;
 
 /// The entries of `jets` that the rows read, in the order of [`jets_from_inputs`], by
 /// reference: a dual number over a sample's slots is 256 bytes, and copies of them cost more
@@ -52,6 +54,25 @@ fn jets_from_inputs<S: Scalar>(
     }
     jets
 }
+
+/// Which of a sample's dynamic rows carry weight in its Hessian.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DynamicRows {
+    /// None of them.
+    None,
+    /// Only the attitude rows ([`ATTITUDE_ROW`] on).
+    Attitude,
+    /// Some rotor row: the whole rotor state is needed.
+    All,
+}
+
+/// The jet entries each kind of row reads ([`jet_inputs`]' order): the attitude rows the
+/// acceleration of each axis and the yaw, the other dynamic rows also jerk, snap and the yaw's
+/// derivatives, the clearance rows the position.
+const ATTITUDE_INPUTS: [usize; 4] = [3, 6, 9, 12];
+const DYNAMIC_INPUTS: [usize; 12] = [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14];
+const POSITION_INPUTS: [usize; 3] = [0, 1, 2];
+const ALL_INPUTS: [usize; JET_INPUTS] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14];
 
 /// Scale of the variables in the SQP (physical = scale × scaled): sets the trust-region shape.
 const POSITION_SCALE_M: f64 = 0.3;
@@ -407,6 +428,49 @@ impl<'a> SegmentNlp<'a> {
         }
     }
 
+    /// `Σ m·row` over the weighted rows, with its gradient with respect to the jet entries
+    /// `reads` (the others held constant; their entries of the result are zero), at `inputs`.
+    /// Duals only as wide as the entries read: each entry of a dual number is computed from
+    /// its own entries alone, so those read come out to the bit as from full-width ones.
+    #[inline(always)]
+    fn weighted_gradient<const N: usize>(
+        &self,
+        inputs: &[f64; JET_INPUTS],
+        reads: &[usize; N],
+        dynamic: DynamicRows,
+        weights: &[(usize, f64)],
+    ) -> [f64; JET_INPUTS] {
+        let jets =
+            jets_from_inputs::<Dual<N>>(inputs, |k, v| match reads.iter().position(|&r| r == k) {
+                Some(slot) => Dual::variable(v, slot),
+                None => Dual::cst(v),
+            });
+        let vehicle = &self.problem.vehicle;
+        let all = (dynamic == DynamicRows::All).then(|| dynamic_rows(vehicle, &jets));
+        let attitude = (dynamic == DynamicRows::Attitude).then(|| attitude_rows(vehicle, &jets));
+        let position = [
+            jets.position[0][0],
+            jets.position[1][0],
+            jets.position[2][0],
+        ];
+        let mut g = [0.0; JET_INPUTS];
+        for &(local, m) in weights {
+            let row = if let Some(o) = local.checked_sub(DYNAMIC_ROWS) {
+                clearance_row(&self.colliders[o], &position, self.problem.vehicle_radius_m)
+            } else if let Some(rows) = &all {
+                rows[local]
+            } else if let Some(rows) = attitude.as_ref().filter(|_| local >= ATTITUDE_ROW) {
+                rows[local - ATTITUDE_ROW]
+            } else {
+                continue;
+            };
+            for (&k, dk) in reads.iter().zip(&row.d) {
+                g[k] += m * dk;
+            }
+        }
+        g
+    }
+
     /// Gradient and Hessian of `Σ m·row` (weights `(row within the sample, m)`) with respect to
     /// the jet entries the rows read ([`JET_INPUTS`]), at `jets`: exact gradients by dual
     /// numbers, the Hessian by forward differences of them.
@@ -417,48 +481,46 @@ impl<'a> SegmentNlp<'a> {
         weights: &[(usize, f64)],
     ) -> ([f64; JET_INPUTS], [[f64; JET_INPUTS]; JET_INPUTS]) {
         // Only the weighted rows are evaluated: a sample near one obstacle of a hundred needs
-        // one distance query, not a hundred. The dynamic rows read no position and the
-        // clearance rows nothing but, so only the columns of weighted kinds are differenced.
-        let dynamic = weights.iter().any(|&(local, _)| local < DYNAMIC_ROWS);
-        let clearance = weights.iter().any(|&(local, _)| local >= DYNAMIC_ROWS);
-        let gradient = |q: &[f64; JET_INPUTS]| -> [f64; JET_INPUTS] {
-            let jets = jets_from_inputs::<JetDual>(q, |k, v| JetDual::variable(v, k));
-            let rows = dynamic.then(|| dynamic_rows(&self.problem.vehicle, &jets));
-            let position = [
-                jets.position[0][0],
-                jets.position[1][0],
-                jets.position[2][0],
-            ];
-            let mut g = [0.0; JET_INPUTS];
-            for &(local, m) in weights {
-                let row = match (local.checked_sub(DYNAMIC_ROWS), &rows) {
-                    (None, Some(rows)) => rows[local],
-                    (Some(o), _) => {
-                        clearance_row(&self.colliders[o], &position, self.problem.vehicle_radius_m)
-                    }
-                    (None, None) => continue,
-                };
-                for (gk, dk) in g.iter_mut().zip(&row.d) {
-                    *gk += m * dk;
-                }
-            }
-            g
+        // one distance query, not a hundred. Each kind of row reads only some entries (the
+        // dynamic rows no position, the attitude rows only acceleration and yaw, the clearance
+        // rows only position), and only those are differenced: the other columns are zero.
+        let dynamic = if weights.iter().any(|&(local, _)| local < ATTITUDE_ROW) {
+            DynamicRows::All
+        } else if weights.iter().any(|&(local, _)| local < DYNAMIC_ROWS) {
+            DynamicRows::Attitude
+        } else {
+            DynamicRows::None
         };
-        let g0 = gradient(jets);
-        let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
-        for col in 0..JET_INPUTS {
-            let position_column = col < 3;
-            if (position_column && !clearance) || (!position_column && !dynamic) {
-                continue;
-            }
-            let step = 1e-6 * jets[col].abs().max(1.0);
-            let mut q = *jets;
-            q[col] += step;
-            let g1 = gradient(&q);
-            for (row, h) in hessian.iter_mut().enumerate() {
-                h[col] = (g1[row] - g0[row]) / step;
-            }
-        }
+        let clearance = weights.iter().any(|&(local, _)| local >= DYNAMIC_ROWS);
+        let hessian_over =
+            |reads: &[usize], gradient: &dyn Fn(&[f64; JET_INPUTS]) -> [f64; JET_INPUTS]| {
+                let g0 = gradient(jets);
+                let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
+                for &col in reads {
+                    let step = 1e-6 * jets[col].abs().max(1.0);
+                    let mut q = *jets;
+                    q[col] += step;
+                    let g1 = gradient(&q);
+                    for (row, h) in hessian.iter_mut().enumerate() {
+                        h[col] = (g1[row] - g0[row]) / step;
+                    }
+                }
+                (g0, hessian)
+            };
+        let (g0, hessian) = match (dynamic, clearance) {
+            (DynamicRows::Attitude, false) => hessian_over(&ATTITUDE_INPUTS, &|q| {
+                self.weighted_gradient(q, &ATTITUDE_INPUTS, dynamic, weights)
+            }),
+            (DynamicRows::All, false) => hessian_over(&DYNAMIC_INPUTS, &|q| {
+                self.weighted_gradient(q, &DYNAMIC_INPUTS, dynamic, weights)
+            }),
+            (DynamicRows::None, _) => hessian_over(&POSITION_INPUTS, &|q| {
+                self.weighted_gradient(q, &POSITION_INPUTS, dynamic, weights)
+            }),
+            _ => hessian_over(&ALL_INPUTS, &|q| {
+                self.weighted_gradient(q, &ALL_INPUTS, dynamic, weights)
+            }),
+        };
         let symmetric =
             std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (hessian[a][b] + hessian[b][a])));
         (g0, symmetric)
@@ -864,6 +926,73 @@ mod tests {
 
     /// The Lagrangian Hessian (built through the jets) against central differences of the exact
     /// gradients of `rows`, every variable pair, on samples with dynamic and clearance rows.
+    /// The jet-space Hessian over the entries each kind of row reads (attitude rows alone,
+    /// rotor rows, clearance rows, mixtures), with duals only that wide, gives the bits of the
+    /// full-width evaluation differenced over every entry.
+    #[test]
+    fn narrow_jet_hessians_match_the_full_width_one_to_the_bit() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let start = curved_start(spec);
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
+        let full = |values: &[f64; JET_INPUTS], weights: &[(usize, f64)]| {
+            let gradient = |q: &[f64; JET_INPUTS]| {
+                nlp.weighted_gradient(q, &ALL_INPUTS, DynamicRows::All, weights)
+            };
+            let g0 = gradient(values);
+            let mut h = [[0.0; JET_INPUTS]; JET_INPUTS];
+            for col in 0..JET_INPUTS {
+                let step = 1e-6 * values[col].abs().max(1.0);
+                let mut q = *values;
+                q[col] += step;
+                let g1 = gradient(&q);
+                for (row, entries) in h.iter_mut().enumerate() {
+                    entries[col] = (g1[row] - g0[row]) / step;
+                }
+            }
+            let symmetric: [[f64; JET_INPUTS]; JET_INPUTS] =
+                std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (h[a][b] + h[b][a])));
+            (g0, symmetric)
+        };
+        let sphere = DYNAMIC_ROWS;
+        let row_sets: [&[usize]; 6] = [
+            &[8, 11],
+            &[9],
+            &[0, 5, 10],
+            &[sphere],
+            &[2, sphere],
+            &[8, sphere],
+        ];
+        for sample in [2, 7, 12] {
+            let (_, jets) = nlp.sample_jets(&start, nlp.grid[sample]);
+            let values = jet_inputs(&jets).map(|d| d.v);
+            for locals in row_sets {
+                let weights: Vec<(usize, f64)> =
+                    locals.iter().map(|&l| (l, 0.3 + 0.1 * l as f64)).collect();
+                let (g, h) = nlp.jet_space_hessian(&values, &weights);
+                let (g_full, h_full) = full(&values, &weights);
+                assert!(
+                    h.iter().flatten().any(|v| v.abs() > 1e-9),
+                    "rows {locals:?} at sample {sample}: a Hessian worth comparing"
+                );
+                for a in 0..JET_INPUTS {
+                    assert_eq!(
+                        g[a].to_bits(),
+                        g_full[a].to_bits(),
+                        "gradient {a} of {locals:?}"
+                    );
+                    for b in 0..JET_INPUTS {
+                        assert_eq!(
+                            h[a][b].to_bits(),
+                            h_full[a][b].to_bits(),
+                            "entry ({a}, {b}) of rows {locals:?} at sample {sample}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn lagrangian_hessian_matches_finite_differences() {
         let problem = problem_with_obstacle();
