@@ -74,6 +74,30 @@ const DYNAMIC_INPUTS: [usize; 12] = [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14];
 const POSITION_INPUTS: [usize; 3] = [0, 1, 2];
 const ALL_INPUTS: [usize; JET_INPUTS] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14];
 
+/// `gradient` at `at`, and its Jacobian by forward differences over the columns `reads` (the
+/// others zero), symmetrised.
+#[inline(always)]
+fn differenced(
+    at: &[f64; JET_INPUTS],
+    reads: &[usize],
+    gradient: impl Fn(&[f64; JET_INPUTS]) -> [f64; JET_INPUTS],
+) -> ([f64; JET_INPUTS], [[f64; JET_INPUTS]; JET_INPUTS]) {
+    let g0 = gradient(at);
+    let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
+    for &col in reads {
+        let step = 1e-6 * at[col].abs().max(1.0);
+        let mut q = *at;
+        q[col] += step;
+        let g1 = gradient(&q);
+        for (row, h) in hessian.iter_mut().enumerate() {
+            h[col] = (g1[row] - g0[row]) / step;
+        }
+    }
+    let symmetric =
+        std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (hessian[a][b] + hessian[b][a])));
+    (g0, symmetric)
+}
+
 /// Scale of the variables in the SQP (physical = scale × scaled): sets the trust-region shape.
 const POSITION_SCALE_M: f64 = 0.3;
 const YAW_SCALE_RAD: f64 = 0.1;
@@ -492,38 +516,20 @@ impl<'a> SegmentNlp<'a> {
             DynamicRows::None
         };
         let clearance = weights.iter().any(|&(local, _)| local >= DYNAMIC_ROWS);
-        let hessian_over =
-            |reads: &[usize], gradient: &dyn Fn(&[f64; JET_INPUTS]) -> [f64; JET_INPUTS]| {
-                let g0 = gradient(jets);
-                let mut hessian = [[0.0; JET_INPUTS]; JET_INPUTS];
-                for &col in reads {
-                    let step = 1e-6 * jets[col].abs().max(1.0);
-                    let mut q = *jets;
-                    q[col] += step;
-                    let g1 = gradient(&q);
-                    for (row, h) in hessian.iter_mut().enumerate() {
-                        h[col] = (g1[row] - g0[row]) / step;
-                    }
-                }
-                (g0, hessian)
-            };
-        let (g0, hessian) = match (dynamic, clearance) {
-            (DynamicRows::Attitude, false) => hessian_over(&ATTITUDE_INPUTS, &|q| {
+        match (dynamic, clearance) {
+            (DynamicRows::Attitude, false) => differenced(jets, &ATTITUDE_INPUTS, |q| {
                 self.weighted_gradient(q, &ATTITUDE_INPUTS, dynamic, weights)
             }),
-            (DynamicRows::All, false) => hessian_over(&DYNAMIC_INPUTS, &|q| {
+            (DynamicRows::All, false) => differenced(jets, &DYNAMIC_INPUTS, |q| {
                 self.weighted_gradient(q, &DYNAMIC_INPUTS, dynamic, weights)
             }),
-            (DynamicRows::None, _) => hessian_over(&POSITION_INPUTS, &|q| {
+            (DynamicRows::None, _) => differenced(jets, &POSITION_INPUTS, |q| {
                 self.weighted_gradient(q, &POSITION_INPUTS, dynamic, weights)
             }),
-            _ => hessian_over(&ALL_INPUTS, &|q| {
+            _ => differenced(jets, &ALL_INPUTS, |q| {
                 self.weighted_gradient(q, &ALL_INPUTS, dynamic, weights)
             }),
-        };
-        let symmetric =
-            std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (hessian[a][b] + hessian[b][a])));
-        (g0, symmetric)
+        }
     }
 
     /// Rows of one sample, appended to `rows` (gradients in scaled variables).
@@ -935,24 +941,12 @@ mod tests {
         let spec = &problem.segments[0];
         let start = curved_start(spec);
         let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15));
+        // Every column differenced, the gradient by full-width duals with the whole rotor
+        // state.
         let full = |values: &[f64; JET_INPUTS], weights: &[(usize, f64)]| {
-            let gradient = |q: &[f64; JET_INPUTS]| {
+            differenced(values, &ALL_INPUTS, |q| {
                 nlp.weighted_gradient(q, &ALL_INPUTS, DynamicRows::All, weights)
-            };
-            let g0 = gradient(values);
-            let mut h = [[0.0; JET_INPUTS]; JET_INPUTS];
-            for col in 0..JET_INPUTS {
-                let step = 1e-6 * values[col].abs().max(1.0);
-                let mut q = *values;
-                q[col] += step;
-                let g1 = gradient(&q);
-                for (row, entries) in h.iter_mut().enumerate() {
-                    entries[col] = (g1[row] - g0[row]) / step;
-                }
-            }
-            let symmetric: [[f64; JET_INPUTS]; JET_INPUTS] =
-                std::array::from_fn(|a| std::array::from_fn(|b| 0.5 * (h[a][b] + h[b][a])));
-            (g0, symmetric)
+            })
         };
         let sphere = DYNAMIC_ROWS;
         let row_sets: [&[usize]; 6] = [
