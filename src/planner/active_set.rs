@@ -39,6 +39,11 @@ struct Reduced {
     g: Vec<f64>,
     /// The same, column-major: `G z` as a sum of columns vectorises.
     columns: Vec<f64>,
+    /// Per column, the rows `[first, end)` outside which it is zero. A sampled row depends
+    /// on the few control points whose support holds its instant, and the rows come sorted by
+    /// instant, so a column's nonzeros are a band of rows: on example1-rich about half of
+    /// `G`'s entries lie outside the bands.
+    bands: Vec<(usize, usize)>,
     h: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
@@ -69,10 +74,12 @@ impl Reduced {
         if m == 0 {
             return;
         }
-        for (column, zj) in self.columns.chunks_exact(m).zip(z) {
+        // Each row still takes its columns' terms in order; the terms skipped are exact
+        // zeros, so the sums are those of the full columns to the bit.
+        for ((column, zj), &(first, end)) in self.columns.chunks_exact(m).zip(z).zip(&self.bands) {
             let a = scale * zj;
             if a != 0.0 {
-                for (o, g) in out.iter_mut().zip(column) {
+                for (o, g) in out[first..end].iter_mut().zip(&column[first..end]) {
                     *o += a * g;
                 }
             }
@@ -151,6 +158,18 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 fn rotation(a: f64, b: f64) -> (f64, f64) {
     let r = a.hypot(b);
     (a / r, b / r)
+}
+
+/// The entries `[first, end)` of `column` outside which it is zero (`(0, 0)` if it is all zero).
+#[inline(always)]
+fn nonzero_band(column: &[f64]) -> (usize, usize) {
+    match column.iter().position(|&v| v != 0.0) {
+        Some(first) => {
+            let last = column.iter().rposition(|&v| v != 0.0).unwrap_or(first);
+            (first, last + 1)
+        }
+        None => (0, 0),
+    }
 }
 
 /// Rotates columns `k` and `k + 1` of the column-major `n`-row matrix `j`.
@@ -330,10 +349,16 @@ fn solve_portable(
         }
     }
     let columns = transpose(&g, m, n);
+    let bands = if m == 0 {
+        vec![(0, 0); n]
+    } else {
+        columns.chunks_exact(m).map(nonzero_band).collect()
+    };
     let problem = Reduced {
         n,
         g,
         columns,
+        bands,
         h,
         lo,
         hi,
@@ -1078,6 +1103,55 @@ mod tests {
             assert_eq!(bits(&a.x), bits(&b.x));
             assert_eq!(bits(&a.row_multipliers), bits(&b.row_multipliers));
         }
+    }
+
+    #[test]
+    fn banded_products_match_full_columns_to_the_bit() {
+        // Rows that depend on a moving window of columns (as sampled rows depend on the
+        // control points whose support holds their instant), a dense last column (the
+        // duration), an all-zero column, and a zero inside a band.
+        let (m, n) = (23, 9);
+        let mut g = vec![0.0; m * n];
+        for i in 0..m {
+            let first = i * (n - 3) / m;
+            for j in first..(first + 3).min(n - 2) {
+                g[i * n + j] = ((i * 7 + j * 3) % 11) as f64 / 3.0 - 1.7;
+            }
+            g[i * n + n - 1] = 0.1 * i as f64 - 1.0;
+        }
+        g[5 * n + 1] = 0.0;
+        let columns = transpose(&g, m, n);
+        let bands: Vec<(usize, usize)> = columns.chunks_exact(m).map(nonzero_band).collect();
+        assert_eq!(
+            bands[n - 2],
+            (0, 0),
+            "the all-zero column has an empty band"
+        );
+        assert!(
+            bands[0].1 < m && bands[n - 3].0 > 0,
+            "the bands are narrower than the rows"
+        );
+        let problem = Reduced {
+            n,
+            g,
+            columns,
+            bands,
+            h: (0..m).map(|i| 0.3 * i as f64 - 2.0).collect(),
+            lo: vec![-1.0; n],
+            hi: vec![1.0; n],
+        };
+        let x: Vec<f64> = (0..n).map(|j| 0.37 * j as f64 - 1.1).collect();
+        let mut banded = vec![0.0; m];
+        problem.row_slacks(&x, &mut banded);
+        let mut full = problem.h.clone();
+        for (column, xj) in problem.columns.chunks_exact(m).zip(&x) {
+            let a = -xj;
+            for (o, g) in full.iter_mut().zip(column) {
+                *o += a * g;
+            }
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&banded), bits(&full));
     }
 
     #[test]
