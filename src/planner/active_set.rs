@@ -41,8 +41,8 @@ struct Reduced {
     columns: Vec<f64>,
     /// Per column, the rows `[first, end)` outside which it is zero. A sampled row depends
     /// on the few control points whose support holds its instant, and the rows come sorted by
-    /// instant, so a column's nonzeros are a band of rows: on example1-rich about half of
-    /// `G`'s entries lie outside the bands.
+    /// instant, so a column's nonzeros are a band of rows (a motion control point's spans a
+    /// few of the profile's knot spans).
     bands: Vec<(usize, usize)>,
     h: Vec<f64>,
     lo: Vec<f64>,
@@ -163,12 +163,13 @@ fn rotation(a: f64, b: f64) -> (f64, f64) {
 /// The entries `[first, end)` of `column` outside which it is zero (`(0, 0)` if it is all zero).
 #[inline(always)]
 fn nonzero_band(column: &[f64]) -> (usize, usize) {
-    match column.iter().position(|&v| v != 0.0) {
-        Some(first) => {
-            let last = column.iter().rposition(|&v| v != 0.0).unwrap_or(first);
-            (first, last + 1)
-        }
-        None => (0, 0),
+    let nonzero = |v: &f64| *v != 0.0;
+    match (
+        column.iter().position(nonzero),
+        column.iter().rposition(nonzero),
+    ) {
+        (Some(first), Some(last)) => (first, last + 1),
+        _ => (0, 0),
     }
 }
 
