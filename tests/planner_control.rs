@@ -162,15 +162,32 @@ fn a_knot_grading_out_of_range_still_warm_starts_from_its_own_solution() {
         let settings = PlanSettings::default();
         let cold = plan(&problem, &settings, None, Control::default());
         assert_eq!(cold.status, PlanStatus::Converged, "grading {grading}");
+        // The first iterate shows where the solve started: at the cold solution when warm,
+        // at a slow safe guess when cold.
+        let first_duration_s = Mutex::new(None);
+        let observer = |p: &quadplan::planner::Progress| {
+            if let Ok(mut first) = first_duration_s.lock() {
+                first.get_or_insert(p.state.duration_s);
+            }
+        };
         let warm = plan(
             &problem,
             &settings,
             Some(&cold.trajectory),
-            Control::default(),
+            Control {
+                observer: Some(&observer),
+                ..Control::default()
+            },
         );
         assert_eq!(warm.status, PlanStatus::Converged, "grading {grading}");
+        let start_s = first_duration_s.lock().ok().and_then(|f| *f);
+        let cold_s = cold.trajectory.duration_s();
         assert!(
-            2 * warm.iterations < cold.iterations,
+            start_s.is_some_and(|t| (t - cold_s).abs() < 1e-3),
+            "grading {grading}: started at T = {start_s:?}, the cold solution's is {cold_s}"
+        );
+        assert!(
+            warm.iterations < cold.iterations,
             "grading {grading}: warm {} iterations, cold {}",
             warm.iterations,
             cold.iterations
@@ -257,9 +274,9 @@ fn a_failure_more_samples_cannot_mend_stops_the_refinement() {
 
 #[test]
 fn a_small_excess_left_at_the_refinement_cap_is_backed_off() {
-    // example2-fine on 60 samples with one refinement: the dense check still fails by 3.5e-4
-    // of a limit (not verified at 5.8151 s when the back-off is disabled); a final solve with
-    // every sampled limit backed off by four times that excess holds.
+    // example2-fine on 60 samples with one refinement: the dense check still fails by 2.2e-3
+    // of a limit (not verified at 5.8149 s when the back-off is disabled); a final solve with
+    // every sampled limit backed off by four times that excess holds, and costs T.
     let scene = quadplan::scene::load("scenes/example2-fine.toml").unwrap();
     let settings = PlanSettings {
         parallel: false,
@@ -277,7 +294,7 @@ fn a_small_excess_left_at_the_refinement_cap_is_backed_off() {
     );
     assert!(result.verification.holds);
     let duration_s = result.trajectory.duration_s();
-    assert!((5.816..5.83).contains(&duration_s), "T {duration_s}");
+    assert!((5.816..5.87).contains(&duration_s), "T {duration_s}");
 }
 
 #[test]

@@ -872,7 +872,7 @@ fn rows_on_grid(rows: &[(f64, usize)], grid: &[f64], per_sample: usize) -> Vec<u
 /// Largest relative excess (of the limit's size) on the dense check that a final, backed-off
 /// solve tries to mend, ten times the rotor-speed tolerance: the back-off costs T, and a
 /// larger excess means a grid too coarse for the trajectory, which is reported as it is.
-const MAX_BACKOFF: f64 = 1e-3;
+const MAX_BACKOFF: f64 = 5e-3;
 /// Back-off of the sampled rows per unit of relative excess: rotor rows are normalised in w²,
 /// whose relative excess is twice that of w, and twice again for the peak to move.
 const BACKOFF_PER_EXCESS: f64 = 4.0;

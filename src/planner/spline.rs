@@ -113,6 +113,15 @@ impl BSplineBasis {
         &self.knots
     }
 
+    /// The distinct interior knots, in increasing order: where the spline's fifth derivative may
+    /// jump, so that its fourth derivative, and whatever depends on it (snap, hence the rotor
+    /// speeds), may have a kink.
+    pub fn interior_knots(&self) -> Vec<f64> {
+        let mut knots: Vec<f64> = self.knots[DEGREE + 1..self.knots.len() - DEGREE - 1].to_vec();
+        knots.dedup();
+        knots
+    }
+
     /// Greville abscissae: the parameter "position" of each control point. Control points set to
     /// `f(greville[i])` for a linear `f` reproduce `f` exactly.
     pub fn greville(&self) -> Vec<f64> {

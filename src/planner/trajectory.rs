@@ -350,6 +350,41 @@ impl Segment {
     }
 }
 
+impl Segment {
+    /// Normalised instants `s = t / T` in `(0, 1)` where the rotor speeds and torques may have a
+    /// kink: the motion profile's interior knots, and the instants where `λ(s)` crosses one of
+    /// the path's interior knots. The rotor speeds depend on the snap, whose derivative jumps
+    /// there, so a limit can peak sharply at such an instant, where the excess between samples
+    /// falls only linearly with their spacing; a dense check samples them exactly.
+    pub fn kinks_s(&self) -> Vec<f64> {
+        let mut kinks = self.motion.basis().interior_knots();
+        for knot in self.path.basis().interior_knots() {
+            // λ is non-decreasing with λ(0) = 0 and λ(1) = 1: bisect for the first s with
+            // λ(s) ≥ knot (to an ulp of s, some 53 halvings).
+            let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+            if self.motion.derivatives(hi)[0] < knot {
+                continue;
+            }
+            while hi - lo > f64::EPSILON {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if self.motion.derivatives(mid)[0] < knot {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            kinks.push(hi);
+        }
+        kinks.retain(|s| *s > 0.0 && *s < 1.0);
+        kinks.sort_by(f64::total_cmp);
+        kinks.dedup();
+        kinks
+    }
+}
+
 /// A whole trajectory: segments flown one after the other, each from rest to rest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
@@ -423,6 +458,33 @@ mod tests {
             path,
             motion: Motion::new(&[0.1, 0.3, 0.45, 0.8]),
             duration_s: 6.0,
+        }
+    }
+
+    #[test]
+    fn kinks_are_the_motion_knots_and_where_lambda_crosses_the_path_knots() {
+        let segment = test_segment();
+        let kinks = segment.kinks_s();
+        let motion_knots = segment.motion.basis().interior_knots();
+        let path_knots = segment.path.basis().interior_knots();
+        // 9 path control points: 4 spans; 4 free motion points + 8 pinned: 7 spans.
+        assert_eq!(path_knots, vec![0.25, 0.5, 0.75]);
+        assert_eq!(motion_knots.len(), 6);
+        assert_eq!(kinks.len(), motion_knots.len() + path_knots.len());
+        assert!(kinks.windows(2).all(|w| w[0] < w[1]));
+        for k in &motion_knots {
+            assert!(kinks.contains(k));
+        }
+        let lambda = |s: f64| segment.motion.derivatives(s)[0];
+        for knot in path_knots {
+            // The first s (to an ulp) at which λ reaches the knot.
+            let s = kinks
+                .iter()
+                .copied()
+                .find(|&s| !motion_knots.contains(&s) && (lambda(s) - knot).abs() < 1e-9)
+                .unwrap_or_else(|| panic!("no kink for path knot {knot}"));
+            assert!(lambda(s) >= knot);
+            assert!(lambda(s - 4.0 * f64::EPSILON) < knot + 1e-15);
         }
     }
 

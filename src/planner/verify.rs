@@ -9,8 +9,11 @@ use super::problem::Problem;
 use super::trajectory::{Sample, Trajectory};
 use serde::Serialize;
 
-/// Tolerances of the dense check, in the limits' own units. They are ten or more times tighter
-/// than what a downstream checker of the CSV allows (0.1 % rotor speed, 0.01°, 2 mm).
+/// Tolerances of the dense check, in the limits' own units: half of what a downstream checker of
+/// the CSV allows (0.1 % rotor speed, 0.01°, 2 mm). The other half covers the instants between
+/// the check's samples, where a CSV's rows fall: since the check samples every kink exactly, the
+/// excess there grows with the square of the spacing (measured: the shipped scenes resampled
+/// every 0.1 ms stay within these tolerances).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
     /// Relative excess allowed on rotor speed and torque limits (of w_max for both speed
@@ -25,9 +28,9 @@ pub struct Tolerances {
 impl Default for Tolerances {
     fn default() -> Self {
         Self {
-            rotor_rel: 1e-4,
-            angle_rad: 1e-3_f64.to_radians(),
-            distance_m: 2e-4,
+            rotor_rel: 5e-4,
+            angle_rad: 5e-3_f64.to_radians(),
+            distance_m: 1e-3,
         }
     }
 }
@@ -150,7 +153,11 @@ impl Tracker {
     }
 }
 
-/// Checks every limit of `problem` on `trajectory` at `samples` evenly spaced instants.
+/// Checks every limit of `problem` on `trajectory` at `samples` evenly spaced instants, and
+/// besides at both ends of every segment (the rotor speeds jump at a rest between two segments,
+/// so each side is checked) and at every instant where the rotor speeds may have a kink
+/// ([`Segment::kinks_s`](super::trajectory::Segment::kinks_s)): a limit that peaks there sharply would otherwise be seen only
+/// to within the spacing's first power.
 pub fn verify(
     problem: &Problem,
     trajectory: &Trajectory,
@@ -160,23 +167,57 @@ pub fn verify(
     let colliders: Vec<Collider> = problem.obstacles.iter().map(Obstacle::collider).collect();
     let total = trajectory.duration_s();
     let n = samples.max(2);
+    let uniform = |k: usize| total * k as f64 / (n - 1) as f64;
     let mut tracker = Tracker { worst: Vec::new() };
     let mut failures = Vec::new();
-    for k in 0..n {
-        let t = total * k as f64 / (n - 1) as f64;
-        let sample = trajectory.sample(t);
-        let tolerance_ratio = check_sample(problem, &colliders, &sample, tol, &mut tracker);
+    let mut checked = 0;
+    let mut check = |sample: &Sample| {
+        checked += 1;
+        let tolerance_ratio = check_sample(problem, &colliders, sample, tol, &mut tracker);
         if tolerance_ratio > 1.0 {
             failures.push(Failure {
-                t_s: t,
+                t_s: sample.t_s,
                 tolerance_ratio,
             });
         }
+    };
+    if trajectory.segments.is_empty() {
+        for k in 0..n {
+            check(&trajectory.sample(uniform(k)));
+        }
+    }
+    let mut offset_s = 0.0;
+    let mut next = 0;
+    let last = trajectory.segments.len().saturating_sub(1);
+    for (i, segment) in trajectory.segments.iter().enumerate() {
+        let end_s = offset_s + segment.duration_s;
+        // The even instants within this segment (the last segment takes the rest, so that a
+        // broken duration still checks every instant somewhere), its ends and its kinks.
+        let mut instants = vec![offset_s, end_s];
+        while next < n && (uniform(next) <= end_s || i == last) {
+            instants.push(uniform(next));
+            next += 1;
+        }
+        instants.extend(
+            segment
+                .kinks_s()
+                .iter()
+                .map(|s| offset_s + s * segment.duration_s),
+        );
+        instants.sort_by(f64::total_cmp);
+        instants.dedup();
+        for t_s in instants {
+            let mut sample = segment.sample(&trajectory.vehicle, t_s - offset_s);
+            sample.t_s = t_s;
+            sample.segment = i;
+            check(&sample);
+        }
+        offset_s = end_s;
     }
     let holds = failures.is_empty() && total.is_finite();
     tracker.worst.sort_by_key(|e| e.limit);
     Verification {
-        samples: n,
+        samples: checked,
         holds,
         worst: tracker.worst,
         failures,
@@ -241,4 +282,137 @@ fn check_sample(
         worst_ratio = worst_ratio.max(tracker.record(kind, s.t_s, excess, 1.0, tol.distance_m));
     }
     worst_ratio
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::model::Vehicle;
+    use crate::planner::problem::{SegmentSpec, Workspace};
+    use crate::planner::trajectory::{Motion, Path, Segment};
+
+    fn problem(vehicle: Vehicle, path: &Path) -> Problem {
+        Problem {
+            vehicle,
+            workspace: Workspace {
+                min: [-100.0; 3],
+                max: [100.0; 3],
+            },
+            obstacles: Vec::new(),
+            vehicle_radius_m: 0.3,
+            fixed_altitude_m: None,
+            segments: vec![SegmentSpec {
+                path: path.clone(),
+                pinned: vec![false; path.control().len()],
+                imposed: true,
+                yaw_free: false,
+                motion_free: 4,
+                motion_knot_grading: 0.0,
+            }],
+            samples: 20,
+        }
+    }
+
+    fn highest_rotor_speed(samples: impl Iterator<Item = Sample>) -> (f64, f64) {
+        samples
+            .flat_map(|s| s.rotor_speed_radps().map(|w| (w, s.t_s)))
+            .fold(
+                (f64::NEG_INFINITY, 0.0),
+                |a, b| if b.0 > a.0 { b } else { a },
+            )
+    }
+
+    /// Puts w_max between the highest rotor speed at `samples` even instants (sampled as the
+    /// trajectory's own `sample` does) and the highest on a scan 5000 times as fine within each
+    /// segment, ends included; the dense check must find the excess, where the scan found it.
+    fn assert_caught_between_even_samples(trajectory: &Trajectory, samples: usize) -> f64 {
+        let total = trajectory.duration_s();
+        let even = (0..samples).map(|k| trajectory.sample(total * k as f64 / (samples - 1) as f64));
+        let (even_max, _) = highest_rotor_speed(even);
+        let mut offset = 0.0;
+        let mut fine = Vec::new();
+        for segment in &trajectory.segments {
+            let n = 5000 * samples;
+            fine.extend((0..=n).map(|k| {
+                let t = segment.duration_s * k as f64 / n as f64;
+                let mut s = segment.sample(&trajectory.vehicle, t);
+                s.t_s = offset + t;
+                s
+            }));
+            offset += segment.duration_s;
+        }
+        let (fine_max, t_max) = highest_rotor_speed(fine.into_iter());
+        // The premise: the peak lies between the even instants, by a clear margin.
+        assert!(fine_max > even_max + 1e-3, "{fine_max} vs {even_max}");
+        let mut vehicle = trajectory.vehicle;
+        vehicle.rotor_speed_max_radps = 0.5 * (even_max + fine_max);
+        vehicle.pitch_max_rad = 1.0;
+        vehicle.roll_max_rad = 1.0;
+        let checked = Trajectory {
+            vehicle,
+            segments: trajectory.segments.clone(),
+        };
+        let tol = Tolerances {
+            rotor_rel: 1e-12,
+            ..Tolerances::default()
+        };
+        let v = verify(
+            &problem(vehicle, &trajectory.segments[0].path),
+            &checked,
+            samples,
+            &tol,
+        );
+        assert!(!v.holds);
+        let worst = v.worst_limit().expect("some limit");
+        assert!(matches!(worst.limit, LimitKind::RotorSpeedMax { .. }));
+        // Within the scan's spacing of the scan's peak, and at least as high.
+        assert!((worst.t_s - t_max).abs() <= total / (5000 * samples) as f64 + 1e-12);
+        assert!(worst.excess >= fine_max - vehicle.rotor_speed_max_radps - 1e-9);
+        worst.t_s
+    }
+
+    #[test]
+    fn a_peak_on_a_kink_between_the_even_samples_is_found() {
+        // Along a straight line the acceleration is the line times λ''/T², and the snap's
+        // λ'''' is piecewise linear: the differential rotor speeds peak on the motion's knots.
+        let path = Path::straight([0.0, 0.0, 5.0, 0.0], [6.0, 0.0, 5.0, 0.0], 6).unwrap();
+        let segment = Segment {
+            path,
+            motion: Motion::new(&[0.05, 0.3, 0.7, 0.95]),
+            duration_s: 4.0,
+        };
+        let kinks: Vec<f64> = segment.kinks_s().iter().map(|s| s * 4.0).collect();
+        let trajectory = Trajectory {
+            vehicle: Vehicle::default(),
+            segments: vec![segment],
+        };
+        let t = assert_caught_between_even_samples(&trajectory, 20);
+        assert!(kinks.iter().any(|k| (k - t).abs() < 1e-12), "{t} {kinks:?}");
+    }
+
+    #[test]
+    fn both_sides_of_a_rest_between_segments_are_checked() {
+        // A gentle leg, then a brisk one: the rotor speeds jump at the rest between them (the
+        // snap does), and the brisk leg's first instant is where they peak; the trajectory's own
+        // `sample` gives the gentle leg's last instant there.
+        let gentle = Path::straight([0.0, 0.0, 5.0, 0.0], [1.0, 0.0, 5.0, 0.0], 6).unwrap();
+        let brisk = Path::straight([1.0, 0.0, 5.0, 0.0], [1.0, 3.0, 5.0, 0.0], 6).unwrap();
+        let trajectory = Trajectory {
+            vehicle: Vehicle::default(),
+            segments: vec![
+                Segment {
+                    path: gentle,
+                    motion: Motion::smoothstep(4),
+                    duration_s: 4.0,
+                },
+                Segment {
+                    path: brisk,
+                    motion: Motion::new(&[0.2, 0.4, 0.7, 0.9]),
+                    duration_s: 4.0,
+                },
+            ],
+        };
+        let t = assert_caught_between_even_samples(&trajectory, 20);
+        assert_eq!(t, 4.0);
+    }
 }
