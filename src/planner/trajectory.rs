@@ -348,9 +348,7 @@ impl Segment {
             segment: 0,
         }
     }
-}
 
-impl Segment {
     /// Normalised instants `s = t / T` in `(0, 1)` where the rotor speeds and torques may have a
     /// kink: the motion profile's interior knots, and the instants where `λ(s)` crosses one of
     /// the path's interior knots. The rotor speeds depend on the snap, whose derivative jumps
@@ -360,7 +358,7 @@ impl Segment {
         let mut kinks = self.motion.basis().interior_knots();
         for knot in self.path.basis().interior_knots() {
             // λ is non-decreasing with λ(0) = 0 and λ(1) = 1: bisect for the first s with
-            // λ(s) ≥ knot (to an ulp of s, some 53 halvings).
+            // λ(s) ≥ knot (to 2.2e-16 in s, some 52 halvings).
             let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
             if self.motion.derivatives(hi)[0] < knot {
                 continue;
