@@ -156,8 +156,10 @@ impl Tracker {
 /// Checks every limit of `problem` on `trajectory` at `samples` evenly spaced instants, and
 /// besides at both ends of every segment (the rotor speeds jump at a rest between two segments,
 /// so each side is checked) and at every instant where the rotor speeds may have a kink
-/// ([`Segment::kinks_s`](super::trajectory::Segment::kinks_s)): a limit that peaks there sharply would otherwise be seen only
-/// to within the spacing's first power.
+/// ([`Segment::kinks_s`]): a limit that peaks there sharply would otherwise be seen only to
+/// within the spacing's first power.
+///
+/// [`Segment::kinks_s`]: super::trajectory::Segment::kinks_s
 pub fn verify(
     problem: &Problem,
     trajectory: &Trajectory,
