@@ -125,8 +125,29 @@ impl Verification {
     }
 }
 
+/// The worst excess of each limit seen so far.
+#[derive(Default)]
 struct Tracker {
     worst: Vec<Excess>,
+    /// Per [`slot`] of a limit, its index in `worst` (`usize::MAX` while unseen): a search of
+    /// `worst` on every value took a quarter of a solve among 100 obstacles.
+    index: Vec<usize>,
+}
+
+/// A dense index per limit: the rotors' 12 first, then the angles and the workspace, then one
+/// per obstacle.
+fn slot(limit: LimitKind) -> usize {
+    let rotor = |r: u8| usize::from(r.clamp(1, 4)) - 1;
+    match limit {
+        LimitKind::RotorSpeedMax { rotor: r } => rotor(r),
+        LimitKind::RotorSpeedMin { rotor: r } => 4 + rotor(r),
+        LimitKind::RotorTorque { rotor: r } => 8 + rotor(r),
+        LimitKind::Pitch => 12,
+        LimitKind::Roll => 13,
+        LimitKind::Yaw => 14,
+        LimitKind::Workspace => 15,
+        LimitKind::Clearance { obstacle } => 16 + obstacle,
+    }
 }
 
 impl Tracker {
@@ -144,10 +165,23 @@ impl Tracker {
             relative: excess / size,
             tolerance_ratio: excess / tol,
         };
-        match self.worst.iter_mut().find(|w| w.limit == limit) {
-            Some(w) if e.excess / size > w.relative => *w = e,
+        let k = slot(limit);
+        if k >= self.index.len() {
+            self.index.resize(k + 1, usize::MAX);
+        }
+        // A rotor numbered outside 1..=4 shares a slot: only there is the search needed.
+        let found = match self.index[k] {
+            usize::MAX => None,
+            i if self.worst[i].limit == limit => Some(i),
+            _ => self.worst.iter().position(|w| w.limit == limit),
+        };
+        match found {
+            Some(i) if e.excess / size > self.worst[i].relative => self.worst[i] = e,
             Some(_) => {}
-            None => self.worst.push(e),
+            None => {
+                self.index[k] = self.worst.len();
+                self.worst.push(e);
+            }
         }
         e.tolerance_ratio
     }
@@ -170,7 +204,7 @@ pub fn verify(
     let total = trajectory.duration_s();
     let n = samples.max(2);
     let uniform = |k: usize| total * k as f64 / (n - 1) as f64;
-    let mut tracker = Tracker { worst: Vec::new() };
+    let mut tracker = Tracker::default();
     let mut failures = Vec::new();
     let mut checked = 0;
     let mut check = |sample: &Sample| {
