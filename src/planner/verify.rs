@@ -91,6 +91,7 @@ impl Verification {
             worst: Vec::new(),
             failures: Vec::new(),
         };
+        let mut worst = Tracker::default();
         for (offset, part) in parts {
             merged.samples += part.samples;
             merged.holds &= part.holds;
@@ -101,18 +102,13 @@ impl Verification {
                     ..*f
                 }));
             for e in &part.worst {
-                let shifted = Excess {
+                worst.keep(Excess {
                     t_s: e.t_s + offset,
                     ..*e
-                };
-                match merged.worst.iter_mut().find(|w| w.limit == e.limit) {
-                    Some(w) if e.relative > w.relative => *w = shifted,
-                    Some(_) => {}
-                    None => merged.worst.push(shifted),
-                }
+                });
             }
         }
-        merged.worst.sort_by_key(|e| e.limit);
+        merged.worst = worst.into_sorted();
         merged
     }
 
@@ -165,25 +161,36 @@ impl Tracker {
             relative: excess / size,
             tolerance_ratio: excess / tol,
         };
-        let k = slot(limit);
+        self.keep(e);
+        e.tolerance_ratio
+    }
+
+    /// Keeps `e` where it is its limit's first or largest relative excess.
+    fn keep(&mut self, e: Excess) {
+        let k = slot(e.limit);
         if k >= self.index.len() {
             self.index.resize(k + 1, usize::MAX);
         }
         // A rotor numbered outside 1..=4 shares a slot: only there is the search needed.
         let found = match self.index[k] {
             usize::MAX => None,
-            i if self.worst[i].limit == limit => Some(i),
-            _ => self.worst.iter().position(|w| w.limit == limit),
+            i if self.worst[i].limit == e.limit => Some(i),
+            _ => self.worst.iter().position(|w| w.limit == e.limit),
         };
         match found {
-            Some(i) if e.excess / size > self.worst[i].relative => self.worst[i] = e,
+            Some(i) if e.relative > self.worst[i].relative => self.worst[i] = e,
             Some(_) => {}
             None => {
                 self.index[k] = self.worst.len();
                 self.worst.push(e);
             }
         }
-        e.tolerance_ratio
+    }
+
+    /// Each limit's worst excess, in the limits' order.
+    fn into_sorted(mut self) -> Vec<Excess> {
+        self.worst.sort_by_key(|e| e.limit);
+        self.worst
     }
 }
 
@@ -251,11 +258,10 @@ pub fn verify(
         offset_s = end_s;
     }
     let holds = failures.is_empty() && total.is_finite();
-    tracker.worst.sort_by_key(|e| e.limit);
     Verification {
         samples: checked,
         holds,
-        worst: tracker.worst,
+        worst: tracker.into_sorted(),
         failures,
     }
 }
