@@ -606,6 +606,47 @@ impl SegmentNlp<'_> {
         rows
     }
 
+    /// [`Nlp::row_gradients`] compiled for AVX2 (see [`Self::rows_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn row_gradients_avx2(
+        &self,
+        x: &[f64],
+        rows: &[usize],
+    ) -> Vec<Option<Vec<(usize, f64)>>> {
+        self.row_gradients_portable(x, rows)
+    }
+
+    /// The listed rows' gradients from their samples' rows alone: each sample's rows are
+    /// formed on their own, so they come out as [`Self::rows_portable`] gives them, to the bit.
+    #[inline(always)]
+    fn row_gradients_portable(&self, x: &[f64], rows: &[usize]) -> Vec<Option<Vec<(usize, f64)>>> {
+        let segment = self.unpack(x);
+        let per_sample = self.rows_per_sample();
+        let mut samples: Vec<usize> = rows
+            .iter()
+            .map(|&i| i / per_sample)
+            .filter(|&k| k < self.grid.len())
+            .collect();
+        samples.sort_unstable();
+        samples.dedup();
+        let mut sampled = Rows::with_capacity(samples.len() * per_sample, samples.len() * 300);
+        for &k in &samples {
+            self.sample_rows(&segment, self.grid[k], &mut sampled);
+        }
+        rows.iter()
+            .map(|&i| {
+                let at = samples.binary_search(&(i / per_sample)).ok()?;
+                Some(
+                    sampled
+                        .gradient(at * per_sample + i % per_sample)
+                        .iter()
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+
     /// [`Nlp::lagrangian_hessian`] compiled for AVX2 (see [`Self::rows_avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
@@ -756,6 +797,15 @@ impl Nlp for SegmentNlp<'_> {
         self.rows_portable(x)
     }
 
+    fn row_gradients(&self, x: &[f64], rows: &[usize]) -> Vec<Option<Vec<(usize, f64)>>> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.row_gradients_avx2(x, rows) };
+        }
+        self.row_gradients_portable(x, rows)
+    }
+
     fn row_values(&self, x: &[f64]) -> Vec<f64> {
         let segment = self.unpack(x);
         let mut values = Vec::with_capacity(self.grid.len() * self.rows_per_sample());
@@ -846,7 +896,43 @@ mod tests {
         }
     }
 
-    /// The values-only rows the SQP judges trial points by are the rows' values, margin included.
+    /// A rejected step's curvature pair reads the multiplied rows' gradients alone; they must be
+    /// the gradients of all rows, to the bit, or the iterates would depend on which rows hold
+    /// multipliers.
+    #[test]
+    fn listed_row_gradients_are_the_rows_gradients_to_the_bit() {
+        let problem = problem_with_obstacle();
+        let spec = &problem.segments[0];
+        let start = curved_start(spec);
+        let nlp = SegmentNlp::new(&problem, spec, &start, uniform_grid(15)).with_margin(0.01);
+        let x = nlp.pack(&start);
+        let all = nlp.rows(&x);
+        let per_sample = nlp.rows_per_sample();
+        let count = all.values.len();
+        // Out of order, two rows of one sample, the last row and one past the end.
+        let listed = [3 * per_sample + 2, 0, count - 1, 3 * per_sample, count];
+        let gradients = nlp.row_gradients(&x, &listed);
+        assert_eq!(gradients.len(), listed.len());
+        let bits =
+            |g: &[(usize, f64)]| g.iter().map(|&(j, v)| (j, v.to_bits())).collect::<Vec<_>>();
+        for (&i, gradient) in listed.iter().zip(&gradients) {
+            if i >= count {
+                assert!(gradient.is_none(), "row {i} is past the rows");
+                continue;
+            }
+            let expected: Vec<(usize, f64)> = all.gradient(i).iter().collect();
+            assert!(!expected.is_empty());
+            let got = gradient.as_ref().expect("a row within the rows");
+            assert_eq!(bits(got), bits(&expected), "row {i}");
+        }
+        assert_eq!(
+            nlp.row_gradients_portable(&x, &listed),
+            gradients,
+            "the AVX2 build differs"
+        );
+    }
+
+    /// The AVX2 builds of the rows and the Lagrangian Hessian give the portable builds' bits.
     #[test]
     fn the_vector_build_gives_the_same_bits() {
         // `rows` and `lagrangian_hessian` run their AVX2 builds where the CPU has AVX2.
@@ -873,6 +959,7 @@ mod tests {
         assert_eq!(bits(&ha), bits(&hb));
     }
 
+    /// The values-only rows the SQP judges trial points by are the rows' values, margin included.
     #[test]
     fn row_values_are_the_rows_values() {
         let problem = problem_with_obstacle();

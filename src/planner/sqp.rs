@@ -74,6 +74,16 @@ pub trait Nlp {
     fn row_values(&self, x: &[f64]) -> Vec<f64> {
         self.rows(x).values
     }
+    /// The gradients of the listed rows at `x`, in the order listed, each as
+    /// `rows(x).gradient(i)` gives it (`None` for an index past the rows): the curvature pair
+    /// of a rejected step needs only the rows with multipliers. Override when a few rows come
+    /// cheaper than all.
+    fn row_gradients(&self, x: &[f64], rows: &[usize]) -> Vec<Option<Vec<(usize, f64)>>> {
+        let all = self.rows(x);
+        rows.iter()
+            .map(|&i| (i < all.values.len()).then(|| all.gradient(i).iter().collect()))
+            .collect()
+    }
     /// The Lagrangian Hessian `Σ m_i ∇²g_i(x)` for the given row multipliers, symmetric, dense
     /// row-major `n × n` (it may be indefinite: the SQP convexifies it); `None` to let the SQP use
     /// quasi-Newton updates instead.
@@ -431,19 +441,39 @@ pub fn solve_from(
             }
         }
         hint = step.active.clone();
-        // Gradients only at the chosen trial point: the next iterate's, or the curvature pair
-        // of a rejected step.
-        let trial_rows = nlp.rows(&trial);
-        let trial_objective = dot(&c, &trial);
-        let trial_violation = violation_of(&trial_rows);
+        let accept = ratio > ACCEPT_RATIO;
+        // Gradients only at the chosen trial point: every row's at the next iterate, only the
+        // multiplied rows' for the curvature pair of a rejected step.
+        let trial_rows = accept.then(|| nlp.rows(&trial));
+        let trial_gradients = if accept {
+            Vec::new()
+        } else {
+            let multiplied: Vec<usize> = step.row_multipliers.iter().map(|&(i, _)| i).collect();
+            nlp.row_gradients(&trial, &multiplied)
+        };
         // Damped BFGS on the Lagrangian gradient difference (the objective is linear, so only
         // the constraint curvature enters). Rejected steps carry curvature information too.
         let mut y = vec![0.0; n];
-        for &(row, m) in &step.row_multipliers {
-            if row < trial_rows.values.len() {
-                for (j, g) in trial_rows.gradient(row).iter() {
-                    y[j] += m * g;
+        for (k, &(row, m)) in step.row_multipliers.iter().enumerate() {
+            let added = match &trial_rows {
+                Some(trial_rows) if row < trial_rows.values.len() => {
+                    for (j, g) in trial_rows.gradient(row).iter() {
+                        y[j] += m * g;
+                    }
+                    true
                 }
+                Some(_) => false,
+                None => match trial_gradients.get(k) {
+                    Some(Some(gradient)) => {
+                        for &(j, g) in gradient {
+                            y[j] += m * g;
+                        }
+                        true
+                    }
+                    _ => false,
+                },
+            };
+            if added {
                 for (j, g) in rows.gradient(row).iter() {
                     y[j] -= m * g;
                 }
@@ -466,7 +496,9 @@ pub fn solve_from(
                 curvature_share = (curvature_share * 4.0).min(1.0);
             }
         }
-        if ratio > ACCEPT_RATIO {
+        if let Some(trial_rows) = trial_rows {
+            let trial_objective = dot(&c, &trial);
+            let trial_violation = violation_of(&trial_rows);
             x = trial;
             rows = trial_rows;
             hessian_fresh = false;
