@@ -599,7 +599,7 @@ impl SegmentNlp<'_> {
     fn rows_portable(&self, x: &[f64]) -> Rows {
         let segment = self.unpack(x);
         let per_sample = self.rows_per_sample();
-        let mut rows = Rows::with_capacity(self.grid.len() * per_sample, self.grid.len() * 300);
+        let mut rows = Rows::with_block_capacity(self.grid.len(), per_sample, SLOTS);
         for &s in &self.grid {
             self.sample_rows(&segment, s, &mut rows);
         }
@@ -630,7 +630,7 @@ impl SegmentNlp<'_> {
             .collect();
         samples.sort_unstable();
         samples.dedup();
-        let mut sampled = Rows::with_capacity(samples.len() * per_sample, samples.len() * 300);
+        let mut sampled = Rows::with_block_capacity(samples.len(), per_sample, SLOTS);
         for &k in &samples {
             self.sample_rows(&segment, self.grid[k], &mut sampled);
         }

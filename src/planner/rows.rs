@@ -76,6 +76,20 @@ impl Rows {
         }
     }
 
+    /// Empty rows with room for `blocks` blocks of `rows_per_block` rows over at most `width`
+    /// columns each: filling them then never moves what is already there (at Nm 28 the
+    /// coefficients of a few hundred samples are a megabyte or more, copied at each doubling).
+    pub fn with_block_capacity(blocks: usize, rows_per_block: usize, width: usize) -> Self {
+        let rows = blocks * rows_per_block;
+        Self {
+            values: Vec::with_capacity(rows),
+            row_block: Vec::with_capacity(rows),
+            blocks: Vec::with_capacity(blocks),
+            columns: Vec::with_capacity(blocks * width),
+            coefficients: Vec::with_capacity(rows * width),
+        }
+    }
+
     /// Starts a block of rows over `columns` (variable indices); push its rows with
     /// [`Self::push_dense`].
     pub fn start_block(&mut self, columns: impl IntoIterator<Item = usize>) {

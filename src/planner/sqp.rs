@@ -600,9 +600,13 @@ fn convexify(n: usize, h: Vec<f64>) -> Vec<f64> {
         return h;
     }
     let clipped = eigenvalues.map(|e| e.max(0.0));
-    let psd = &eig.eigenvectors
-        * nalgebra::DMatrix::from_diagonal(&clipped)
-        * eig.eigenvectors.transpose();
+    // V·diag(clipped) by scaling V's columns: the same bits as the product with the dense
+    // diagonal matrix (each entry one non-zero term), without an n³ multiplication.
+    let mut scaled = eig.eigenvectors.clone();
+    for (mut column, &e) in scaled.column_iter_mut().zip(clipped.iter()) {
+        column *= e;
+    }
+    let psd = scaled * eig.eigenvectors.transpose();
     let mut out = vec![0.0; n * n];
     for r in 0..n {
         for c in 0..n {
