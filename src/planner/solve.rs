@@ -837,8 +837,25 @@ fn solve_segment(
             margin = BACKOFF_PER_EXCESS * excess;
             continue;
         }
+        // Late rounds whose failures are all small also sample the motion knots beside
+        // them (see [`knots_near_failures`]).
+        let knots = if round >= KNOT_SAMPLES_FROM_ROUND
+            && failures
+                .iter()
+                .all(|f| f.tolerance_ratio <= KNOT_SAMPLES_MAX_RATIO)
+        {
+            knots_near_failures(
+                &grid,
+                &failures,
+                current.duration_s,
+                &current.motion.basis().interior_knots(),
+            )
+        } else {
+            Vec::new()
+        };
         refine(&mut grid, &failures, current.duration_s);
         densify_at_peaks(problem, &current, &mut grid, settings.verify_factor);
+        insert_exactly(&mut grid, knots);
     }
     match outcome {
         Some(mut o) => {
@@ -951,6 +968,54 @@ fn refine(grid: &mut Vec<f64>, failures: &[Failure], duration_s: f64) {
     grid.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
 }
 
+/// The refinement round from which motion knots beside the failures join the grid. The first
+/// grids' gaps act as a relaxation that decides which optimum the solve reaches (knots in
+/// every grid moved example1-rich from 5.4396 s to 5.4619 s, and example3-shortest over its
+/// 12.96 s bound); from the fourth solve on, the optimum has settled and what fails is the
+/// corners below.
+const KNOT_SAMPLES_FROM_ROUND: usize = 3;
+/// Knots are sampled only where every failure is at most this many times its tolerance: a
+/// larger excess is a grid still too coarse, which [`refine`] mends.
+const KNOT_SAMPLES_MAX_RATIO: f64 = 10.0;
+
+/// The motion profile's interior knots (in normalised time) inside a failing grid interval or
+/// either interval next to it. λ(t) is a quintic spline: its fifth derivative jumps at a knot,
+/// so every rotor speed, which follows the snap through the torques, has a corner there. A
+/// time-optimal profile presses a rotor's minimum speed into such a corner, and a sample beside
+/// it leaves the corner's tip below the limit however close it comes (at Np 9 / Nm 24, 13
+/// rounds went by with rotor 3 at 7.5 rad/s, 2.5 below w_min, 30 µs from a knot): only a sample
+/// on the knot holds it.
+fn knots_near_failures(
+    grid: &[f64],
+    failures: &[Failure],
+    duration_s: f64,
+    knots: &[f64],
+) -> Vec<f64> {
+    let mut near = Vec::new();
+    for f in failures {
+        let s = (f.t_s / duration_s).clamp(0.0, 1.0);
+        let k = grid.partition_point(|&g| g <= s);
+        let from = grid[k.saturating_sub(2).min(grid.len() - 1)];
+        let to = grid[(k + 1).min(grid.len() - 1)];
+        near.extend(knots.iter().copied().filter(|&u| u > from && u < to));
+    }
+    near.sort_by(f64::total_cmp);
+    near.dedup();
+    near
+}
+
+/// Adds `instants` to the sorted `grid`, each exactly (only an instant already on the grid is
+/// left out): [`densify_at_peaks`] drops a sample within a fraction of its spacing of another,
+/// which may be the one on a knot.
+fn insert_exactly(grid: &mut Vec<f64>, instants: Vec<f64>) {
+    if instants.is_empty() {
+        return;
+    }
+    grid.extend(instants);
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+}
+
 /// Rows within this (normalised) distance of their limit count as near-active for grid
 /// densification.
 const NEAR_ACTIVE: f64 = 0.02;
@@ -1039,6 +1104,27 @@ mod tests {
         assert_eq!(rows_on_grid(&rows, &fine, 3), vec![7, 18, 23]);
         // An instant the new grid lacks is left out, not moved to a neighbour.
         assert_eq!(rows_on_grid(&rows, &[0.0, 0.3, 0.75, 1.0], 3), vec![6, 11]);
+    }
+
+    #[test]
+    fn knots_beside_a_failure_join_the_grid_exactly() {
+        let failure = |t_s| Failure {
+            t_s,
+            tolerance_ratio: 2.0,
+        };
+        // Samples every 0.125 (T = 10 s); failures at 5.8 and 6 s fall in [0.5, 0.625]:
+        // knots in it and in the intervals either side join, the others not.
+        let grid = uniform_grid(9);
+        let knots = [0.1, 0.3, 0.4, 0.55, 0.7, 0.8];
+        let near = knots_near_failures(&grid, &[failure(5.8), failure(6.0)], 10.0, &knots);
+        assert_eq!(near, vec![0.4, 0.55, 0.7]);
+        // A failure in the first interval reaches only the one after it.
+        let near = knots_near_failures(&grid, &[failure(0.5)], 10.0, &knots);
+        assert_eq!(near, vec![0.1]);
+        // Inserted exactly, even a hair from a sample, and not twice.
+        let mut grid = vec![0.0, 0.55 - 1e-7, 1.0];
+        insert_exactly(&mut grid, vec![0.55, 0.55, 1.0]);
+        assert_eq!(grid, vec![0.0, 0.55 - 1e-7, 0.55, 1.0]);
     }
 
     #[test]
