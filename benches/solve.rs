@@ -1,7 +1,8 @@
 //! Solve times, release build, one thread (`parallel = false`): cold solves of the example scenes,
 //! a warm re-solve after moving one control point by 0.5 m, and how the time grows with the
 //! number of path control points, motion control points, samples and obstacles; and example 1
-//! with each QP solver.
+//! with each QP solver, under the allocator settings of the `quadplan` binary
+//! ([`quadplan::memory::retain_freed_memory`]).
 //!
 //! Run with `cargo bench --bench solve` (a group at a time: `cargo bench --bench solve -- warm`).
 
@@ -12,6 +13,8 @@ use quadplan::planner::{plan, Control, PlanSettings, Problem};
 use std::time::Duration;
 
 fn load(name: &str) -> (Problem, PlanSettings) {
+    // The allocator settings of the `quadplan` binary, which the solves run under there.
+    quadplan::memory::retain_freed_memory();
     let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     match quadplan::scene::load(&path) {
         Ok(scene) => {

@@ -131,6 +131,7 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 /// Parses the process arguments, runs the command and returns the exit code; errors go to
 /// stderr as one line.
 pub fn main() -> ExitCode {
+    crate::memory::retain_freed_memory();
     let cli = Cli::parse();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
