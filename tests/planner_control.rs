@@ -519,18 +519,23 @@ fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
     // Moving example1-rich's control point 9 up by 0.5 m once gave a QP step of −8960 on the
     // duration (bounded below by −1): a huge row value had set the active-set method's
     // tolerance, so its answer passed the method's check; the SQP took it, reached T = −76151 s
-    // and the dense check panicked. Bounds are now held to their own size.
+    // and the dense check panicked. Bounds are now held to their own size. (The scene had 80
+    // samples then; it is solved at that count here, where the defect showed.)
     let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
     let scene = quadplan::scene::load(&path).expect("example1-rich loads");
     let settings = PlanSettings {
         parallel: false,
         ..scene.plan_settings().clone()
     };
-    let cold = plan(scene.problem(), &settings, None, Control::default());
+    let problem = Problem {
+        samples: 80,
+        ..scene.problem().clone()
+    };
+    let cold = plan(&problem, &settings, None, Control::default());
     // As the editor does on a drag: the solved path with the point moved, and pinned.
     let mut control = cold.trajectory.segments[0].path.control().to_vec();
     control[9][2] += 0.5;
-    let mut moved = scene.problem().clone();
+    let mut moved = problem.clone();
     moved.segments[0].path = Path::new(control).expect("a valid path");
     moved.segments[0].pinned[9] = true;
     let warm = plan(
