@@ -37,7 +37,8 @@ fn cold(c: &mut Criterion) {
             b.iter(|| plan(&problem, &settings, None, Control::default()))
         });
     }
-    // The rich example 1 takes seconds a solve: no warm-up beyond the first run.
+    // The rich example 1 takes most of a second a solve (seconds on a slow host): no warm-up
+    // beyond the first run.
     group.warm_up_time(Duration::from_millis(1));
     let (problem, settings) = load("example1-rich");
     group.bench_function("example1-rich", |b| {
