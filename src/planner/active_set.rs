@@ -142,21 +142,29 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let len = a.len().min(b.len());
     let (a, b) = (&a[..len], &b[..len]);
     let mut sums = [0.0; 4];
-    let (head_a, tail_a) = a.split_at(len - len % 4);
-    let (head_b, tail_b) = b.split_at(len - len % 4);
-    for (x, y) in head_a.chunks_exact(4).zip(head_b.chunks_exact(4)) {
+    let body = len - len % 4;
+    // (Indexed, not a zip of two `chunks_exact`: that zip's constructor, a division by the
+    // chunk size included, was left out of line once this ran inside a longer function.)
+    for i in (0..body).step_by(4) {
         for k in 0..4 {
-            sums[k] += x[k] * y[k];
+            sums[k] += a[i + k] * b[i + k];
         }
     }
-    let tail: f64 = tail_a.iter().zip(tail_b).map(|(x, y)| x * y).sum();
+    let tail: f64 = a[body..].iter().zip(&b[body..]).map(|(x, y)| x * y).sum();
     (sums[0] + sums[2]) + (sums[1] + sums[3]) + tail
 }
 
 /// A plane rotation that maps `(a, b)` to `(hypot(a, b), 0)`: `(c, s)` with `c a + s b = r`.
 #[inline(always)]
 fn rotation(a: f64, b: f64) -> (f64, f64) {
-    let r = a.hypot(b);
+    // `√(a² + b²)` where the squares can neither overflow nor lose their precision below the
+    // normal range, libm's slower, guarded `hypot` elsewhere (2 % of example1-rich's time).
+    let squares = a * a + b * b;
+    let r = if (1e-280..1e280).contains(&squares) {
+        squares.sqrt()
+    } else {
+        a.hypot(b)
+    };
     (a / r, b / r)
 }
 
@@ -582,9 +590,17 @@ impl Factors {
     #[inline(always)]
     fn solve_r(&self, v: &[f64], y: &mut [f64]) {
         let (n, q) = (self.n, self.active.len());
+        // By columns: each solved entry is taken out of those above it, down `R`'s contiguous
+        // column. (By rows, each entry's sum strides across the columns and waits on one
+        // serial chain of additions: 13 % of this method's time on example1-rich.)
+        y[..q].copy_from_slice(&v[..q]);
         for k in (0..q).rev() {
-            let above: f64 = (k + 1..q).map(|c| self.r[c * n + k] * y[c]).sum();
-            y[k] = (v[k] - above) / self.r[k * n + k];
+            let column = &self.r[k * n..k * n + k + 1];
+            let yk = y[k] / column[k];
+            y[k] = yk;
+            for (yi, rik) in y[..k].iter_mut().zip(&column[..k]) {
+                *yi -= rik * yk;
+            }
         }
     }
 
@@ -607,7 +623,7 @@ impl Factors {
         let mut w = vec![0.0; q];
         for k in 0..q {
             let b = problem.bound(constraints[self.active[k]]);
-            let sum: f64 = (0..k).map(|c| self.r[k * n + c] * w[c]).sum();
+            let sum = dot(&self.r[k * n..k * n + k], &w[..k]);
             w[k] = (b - sum) / self.r[k * n + k];
         }
         x.iter_mut().for_each(|v| *v = 0.0);
