@@ -189,8 +189,8 @@ fn example1_fine_converges_and_improves_on_the_paper_sizes() {
 
 #[test]
 fn example1_rich_within_three_percent_of_the_true_minimum() {
-    // Np 9 / Nm 28 on motion knots graded 0.85, 65 samples: reaches 5.440 s (+2.9 %) in 188
-    // SQP iterations.
+    // Np 9 / Nm 28 on motion knots graded 0.85, 65 samples: reaches 5.440 s (+2.9 %) in about
+    // 190 SQP iterations.
     let (problem, plan) = solve("example1-rich");
     assert_verified(&problem, &plan, 5.288 * 1.03);
 }
