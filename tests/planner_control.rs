@@ -552,3 +552,40 @@ fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
     );
     assert!(!warm.status.is_success() || warm.verification.holds);
 }
+
+#[test]
+fn a_warm_edit_of_the_rich_scene_samples_every_knot_span_and_converges() {
+    // Moving example1-rich's control point 5 by −0.5 m in x: from a first grid with no sample
+    // in the narrow end spans of its graded profile, the warm re-solve's first round reached
+    // T = 4.958 s with a rotor torque 1282 times its limit between samples, and the refinement
+    // rounds (and then the cold fallback) ended at the iteration limit after 969 iterations.
+    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    let problem = scene.problem().clone();
+    let cold = plan(&problem, &settings, None, Control::default());
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[5][0] -= 0.5;
+    let mut moved = problem.clone();
+    moved.segments[0].path = Path::new(control).expect("a valid path");
+    moved.segments[0].pinned[5] = true;
+    let warm = plan(
+        &moved,
+        &settings,
+        Some(&cold.trajectory),
+        Control::default(),
+    );
+    assert_eq!(
+        warm.status,
+        PlanStatus::Converged,
+        "{:?}",
+        warm.verification.worst_limit()
+    );
+    assert!(warm.verification.holds);
+    // The edit costs a little time, not the 3 % of an optimum lost.
+    let duration = warm.trajectory.duration_s();
+    assert!((5.288..5.288 * 1.04).contains(&duration), "T = {duration}");
+}

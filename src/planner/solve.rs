@@ -66,6 +66,18 @@ pub struct PlanSettings {
     /// example1-rich, 6 ended unverified or at a limit, and a cold solve of the same problem
     /// verified 4 of them.
     pub cold_fallback: bool,
+    /// In a warm re-solve (and a continuation's full-size solve), the first grid gets samples
+    /// so that each of the motion profile's knot spans holds at least this many. On graded
+    /// knots the end spans are narrower than the samples' spacing (example1-rich: Nm 28 on 65
+    /// samples), and a span without samples leaves its motion coefficients free to drive the
+    /// limits far over between the samples (a torque 1282 times its limit): the refinement
+    /// rounds then crawl back for hundreds of iterations. 3 took 30 warm edits of example1-rich
+    /// from a mean of 1.12 s (worst 4.5 s, 7010 iterations, 3 edits unverified or at the
+    /// iteration limit) to 0.44 s (worst 1.4 s, 3157 iterations, every edit verified but the
+    /// one pinned below the floor); 1, 2, 4 and 5 did less well. Example 1's edits are
+    /// unchanged, example1-fine's 1164 → 1190 iterations. Cold solves keep their uniform first
+    /// grid, whose gaps lead example1-rich to its better optimum.
+    pub warm_samples_per_knot_span: usize,
 }
 
 impl Default for PlanSettings {
@@ -82,6 +94,7 @@ impl Default for PlanSettings {
             parallel: true,
             coarse_motion_points: None,
             cold_fallback: true,
+            warm_samples_per_knot_span: 3,
         }
     }
 }
@@ -726,6 +739,11 @@ fn solve_segment(
     // such a point already, and its limit peaks show where the grid needs samples.
     if warm {
         densify_at_peaks(problem, &current, &mut grid, settings.verify_factor);
+        sample_every_knot_span(
+            &mut grid,
+            &current.motion.basis().interior_knots(),
+            settings.warm_samples_per_knot_span,
+        );
     } else if !spec.imposed {
         let frozen = SegmentSpec {
             imposed: true,
@@ -1016,6 +1034,30 @@ fn insert_exactly(grid: &mut Vec<f64>, instants: Vec<f64>) {
     grid.dedup();
 }
 
+/// Adds samples to `grid` so that every knot span of the motion profile (`interior_knots`
+/// between 0 and 1) holds at least `per_span` of them, evenly spread inside the span.
+fn sample_every_knot_span(grid: &mut Vec<f64>, interior_knots: &[f64], per_span: usize) {
+    let mut bounds = Vec::with_capacity(interior_knots.len() + 2);
+    bounds.push(0.0);
+    bounds.extend(
+        interior_knots
+            .iter()
+            .copied()
+            .filter(|k| *k > 0.0 && *k < 1.0),
+    );
+    bounds.push(1.0);
+    let mut added = Vec::new();
+    for span in bounds.windows(2) {
+        let (a, b) = (span[0], span[1]);
+        let inside = grid.iter().filter(|&&s| s > a && s < b).count();
+        if inside < per_span {
+            let count = per_span + 1;
+            added.extend((1..count).map(|k| a + (b - a) * k as f64 / count as f64));
+        }
+    }
+    insert_exactly(grid, added);
+}
+
 /// Rows within this (normalised) distance of their limit count as near-active for grid
 /// densification.
 const NEAR_ACTIVE: f64 = 0.02;
@@ -1079,6 +1121,29 @@ fn binding_limits(nlp: &SegmentNlp, x: &[f64], status: PlanStatus) -> Vec<LimitK
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_knot_span_gets_its_samples_and_the_grid_keeps_its_own() {
+        let mut grid = vec![0.0, 0.5, 1.0];
+        let knots = [0.02, 0.05, 0.5, 0.9];
+        sample_every_knot_span(&mut grid, &knots, 3);
+        assert!(grid.windows(2).all(|w| w[0] < w[1]), "{grid:?}");
+        for s in [0.0, 0.5, 1.0] {
+            assert!(grid.contains(&s));
+        }
+        let bounds = [0.0, 0.02, 0.05, 0.5, 0.9, 1.0];
+        for span in bounds.windows(2) {
+            let inside = grid.iter().filter(|&&s| s > span[0] && s < span[1]).count();
+            assert!(inside >= 3, "{span:?}: {inside} in {grid:?}");
+        }
+        // A span that holds enough already is left alone; zero asks for nothing.
+        let mut dense: Vec<f64> = (0..=100).map(|k| k as f64 / 100.0).collect();
+        let before = dense.clone();
+        sample_every_knot_span(&mut dense, &[0.5], 3);
+        assert_eq!(dense, before);
+        sample_every_knot_span(&mut grid, &[0.3], 0);
+        assert!(!grid.contains(&0.15));
+    }
 
     #[test]
     fn a_route_is_stopped_only_when_long_behind_the_winner() {
