@@ -328,6 +328,35 @@ fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
 
 /// A scene's cold solution and the problem with control point `point` moved 0.5 m along x
 /// and pinned, as the editor's drag leaves it.
+/// Solves `problem` cold, then moves its solved path's control point `point` by `offset_m`
+/// along `axis` and pins it, as the editor does on a drag: the cold plan and the edited problem.
+fn solve_and_drag(
+    problem: Problem,
+    settings: &PlanSettings,
+    point: usize,
+    axis: usize,
+    offset_m: f64,
+) -> (quadplan::planner::Plan, Problem) {
+    let cold = plan(&problem, settings, None, Control::default());
+    let mut control = cold.trajectory.segments[0].path.control().to_vec();
+    control[point][axis] += offset_m;
+    let mut moved = problem;
+    moved.segments[0].path = Path::new(control).expect("a valid path");
+    moved.segments[0].pinned[point] = true;
+    (cold, moved)
+}
+
+/// example1-rich as shipped, on one thread.
+fn rich_scene() -> (Problem, PlanSettings) {
+    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
+    let settings = PlanSettings {
+        parallel: false,
+        ..scene.plan_settings().clone()
+    };
+    (scene.problem().clone(), settings)
+}
+
 struct Edit {
     settings: PlanSettings,
     cold: quadplan::planner::Plan,
@@ -350,13 +379,8 @@ impl Edit {
 
     /// [`Edit::new`] for a problem and settings taken as they are.
     fn of(problem: Problem, settings: PlanSettings, point: usize) -> Self {
-        let cold = plan(&problem, &settings, None, Control::default());
+        let (cold, moved) = solve_and_drag(problem, &settings, point, 0, 0.5);
         assert_eq!(cold.status, PlanStatus::Converged);
-        let mut moved = problem;
-        let mut control = cold.trajectory.segments[0].path.control().to_vec();
-        control[point][0] += 0.5;
-        moved.segments[0].path = Path::new(control).unwrap();
-        moved.segments[0].pinned[point] = true;
         Self {
             settings,
             cold,
@@ -521,23 +545,12 @@ fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
     // tolerance, so its answer passed the method's check; the SQP took it, reached T = −76151 s
     // and the dense check panicked. Bounds are now held to their own size. (The scene had 80
     // samples then; it is solved at that count here, where the defect showed.)
-    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
-    let settings = PlanSettings {
-        parallel: false,
-        ..scene.plan_settings().clone()
-    };
+    let (problem, settings) = rich_scene();
     let problem = Problem {
         samples: 80,
-        ..scene.problem().clone()
+        ..problem
     };
-    let cold = plan(&problem, &settings, None, Control::default());
-    // As the editor does on a drag: the solved path with the point moved, and pinned.
-    let mut control = cold.trajectory.segments[0].path.control().to_vec();
-    control[9][2] += 0.5;
-    let mut moved = problem.clone();
-    moved.segments[0].path = Path::new(control).expect("a valid path");
-    moved.segments[0].pinned[9] = true;
+    let (cold, moved) = solve_and_drag(problem, &settings, 9, 2, 0.5);
     let warm = plan(
         &moved,
         &settings,
@@ -559,19 +572,8 @@ fn a_warm_edit_of_the_rich_scene_samples_every_knot_span_and_converges() {
     // in the narrow end spans of its graded profile, the warm re-solve's first round reached
     // T = 4.958 s with a rotor torque 1282 times its limit between samples, and the refinement
     // rounds (and then the cold fallback) ended at the iteration limit after 969 iterations.
-    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
-    let settings = PlanSettings {
-        parallel: false,
-        ..scene.plan_settings().clone()
-    };
-    let problem = scene.problem().clone();
-    let cold = plan(&problem, &settings, None, Control::default());
-    let mut control = cold.trajectory.segments[0].path.control().to_vec();
-    control[5][0] -= 0.5;
-    let mut moved = problem.clone();
-    moved.segments[0].path = Path::new(control).expect("a valid path");
-    moved.segments[0].pinned[5] = true;
+    let (problem, settings) = rich_scene();
+    let (cold, moved) = solve_and_drag(problem, &settings, 5, 0, -0.5);
     let warm = plan(
         &moved,
         &settings,
