@@ -31,17 +31,22 @@ fn cold(c: &mut Criterion) {
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500));
-    for name in ["example1", "example2", "example3-shortest", "example1-fine"] {
+    for name in [
+        "example1",
+        "example2",
+        "example3-shortest",
+        "example1-quick",
+    ] {
         let (problem, settings) = load(name);
         group.bench_function(name, |b| {
             b.iter(|| plan(&problem, &settings, None, Control::default()))
         });
     }
-    // The rich example 1 takes most of a second a solve (seconds on a slow host): no warm-up
-    // beyond the first run.
+    // The fine example 1 (Np 9 / Nm 28) takes most of a second a solve (seconds on a slow
+    // host): no warm-up beyond the first run.
     group.warm_up_time(Duration::from_millis(1));
-    let (problem, settings) = load("example1-rich");
-    group.bench_function("example1-rich", |b| {
+    let (problem, settings) = load("example1-fine");
+    group.bench_function("example1-fine", |b| {
         b.iter(|| plan(&problem, &settings, None, Control::default()))
     });
     group.finish();

@@ -3,7 +3,7 @@
 //! The SQP builds its QP subproblems as dense blocks of about a megabyte (rows × variables) and
 //! frees them a few milliseconds later, thousands of times a solve. With glibc's defaults the
 //! freed top of the heap goes back to the kernel and the next block is faulted in again, page by
-//! page: one solve of `example1-rich` (then on 80 samples, from the command line) took 50
+//! page: one solve of `example1-fine` (then on 80 samples, from the command line) took 50
 //! thousand page faults, and each of eleven in one process (the benchmark's, or an editing
 //! session's) 17 thousand. With
 //! these settings the single solve takes about 2 thousand, and the eleven 2.7 thousand in all.

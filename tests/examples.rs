@@ -180,19 +180,19 @@ fn torque_limit_binds_when_lowered() {
 }
 
 #[test]
-fn example1_fine_converges_and_improves_on_the_paper_sizes() {
-    // True minimum 5.288 s; reaches 5.568 s (+5.3 %) on motion knots graded 0.7 (5.775 s on
-    // uniform knots; 5.565 s with bowed starts). The 3 % target is not met yet.
+fn example1_fine_within_three_percent_of_the_true_minimum() {
+    // Np 9 / Nm 28 on motion knots graded 0.85, 65 samples: reaches 5.440 s (+2.9 %) in about
+    // 190 SQP iterations.
     let (problem, plan) = solve("example1-fine");
-    assert_verified(&problem, &plan, 5.60);
+    assert_verified(&problem, &plan, 5.288 * 1.03);
 }
 
 #[test]
-fn example1_rich_within_three_percent_of_the_true_minimum() {
-    // Np 9 / Nm 28 on motion knots graded 0.85, 65 samples: reaches 5.440 s (+2.9 %) in about
-    // 190 SQP iterations.
-    let (problem, plan) = solve("example1-rich");
-    assert_verified(&problem, &plan, 5.288 * 1.03);
+fn example1_quick_converges_and_improves_on_the_paper_sizes() {
+    // True minimum 5.288 s; Np 9 / Nm 8 reaches 5.568 s (+5.3 %) on motion knots graded 0.7
+    // (5.775 s on uniform knots; 5.565 s with bowed starts), well below the paper sizes' 5.95 s.
+    let (problem, plan) = solve("example1-quick");
+    assert_verified(&problem, &plan, 5.60);
 }
 
 #[test]

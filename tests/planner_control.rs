@@ -298,10 +298,10 @@ fn a_small_excess_left_at_the_refinement_cap_is_backed_off() {
 }
 
 #[test]
-fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
+fn a_warm_re_solve_of_example1_quick_on_uniform_knots_holds() {
     // A warm re-solve that once ended at the grid cap with a rotor-speed peak between samples
     // 1.2e-4 over w_max (found with uniform motion knots; it no longer needs the back-off).
-    let scene = quadplan::scene::load("scenes/example1-fine.toml").unwrap();
+    let scene = quadplan::scene::load("scenes/example1-quick.toml").unwrap();
     let settings = PlanSettings {
         parallel: false,
         ..scene.plan_settings().clone()
@@ -326,8 +326,6 @@ fn a_warm_re_solve_of_the_default_scene_on_uniform_knots_holds() {
     assert!((5.70..5.78).contains(&duration_s), "T {duration_s}");
 }
 
-/// A scene's cold solution and the problem with control point `point` moved 0.5 m along x
-/// and pinned, as the editor's drag leaves it.
 /// Solves `problem` cold, then moves its solved path's control point `point` by `offset_m`
 /// along `axis` and pins it, as the editor does on a drag: the cold plan and the edited problem.
 fn solve_and_drag(
@@ -346,10 +344,10 @@ fn solve_and_drag(
     (cold, moved)
 }
 
-/// example1-rich as shipped, on one thread.
+/// example1-fine (Np 9 / Nm 28, the default scene) as shipped, on one thread.
 fn rich_scene() -> (Problem, PlanSettings) {
-    let path = format!("{}/scenes/example1-rich.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = quadplan::scene::load(&path).expect("example1-rich loads");
+    let path = format!("{}/scenes/example1-fine.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = quadplan::scene::load(&path).expect("example1-fine loads");
     let settings = PlanSettings {
         parallel: false,
         ..scene.plan_settings().clone()
@@ -409,11 +407,11 @@ impl Edit {
 
 #[test]
 fn more_second_order_corrections_save_a_warm_re_solve_iterations() {
-    // The default scene, control point 1 moved 0.5 m along x and pinned: with one correction
+    // example1-quick, control point 1 moved 0.5 m along x and pinned: with one correction
     // per step the warm re-solve took 186 iterations, with three 46, to the same T. (With the
     // Hessian evaluated at every accepted step: at every third, one correction took 134
     // iterations to another optimum, 5.6445 s, and three 66 to the same 5.6508 s.)
-    let edit = Edit::new("scenes/example1-fine.toml", 1, |s| PlanSettings {
+    let edit = Edit::new("scenes/example1-quick.toml", 1, |s| PlanSettings {
         warm_hessian_interval: 1,
         ..s
     });
@@ -540,7 +538,7 @@ fn a_warm_start_that_fails_falls_back_to_a_cold_solve() {
 
 #[test]
 fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
-    // Moving example1-rich's control point 9 up by 0.5 m once gave a QP step of −8960 on the
+    // Moving example1-fine's control point 9 up by 0.5 m once gave a QP step of −8960 on the
     // duration (bounded below by −1): a huge row value had set the active-set method's
     // tolerance, so its answer passed the method's check; the SQP took it, reached T = −76151 s
     // and the dense check panicked. Bounds are now held to their own size. (The scene had 80
@@ -568,7 +566,7 @@ fn a_warm_edit_of_the_rich_scene_keeps_a_positive_duration() {
 
 #[test]
 fn a_warm_edit_of_the_rich_scene_samples_every_knot_span_and_converges() {
-    // Moving example1-rich's control point 5 by −0.5 m in x: from a first grid with no sample
+    // Moving example1-fine's control point 5 by −0.5 m in x: from a first grid with no sample
     // in the narrow end spans of its graded profile, the warm re-solve's first round reached
     // T = 4.958 s with a rotor torque 1282 times its limit between samples, and the refinement
     // rounds (and then the cold fallback) ended at the iteration limit after 969 iterations.

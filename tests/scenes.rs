@@ -7,7 +7,7 @@ use quadplan::scene::{self, Scene};
 const SCENES: [&str; 10] = [
     "example1.toml",
     "example1-fine.toml",
-    "example1-rich.toml",
+    "example1-quick.toml",
     "example2.toml",
     "example2-fine.toml",
     "example3-free.toml",

@@ -158,7 +158,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[inline(always)]
 fn rotation(a: f64, b: f64) -> (f64, f64) {
     // `√(a² + b²)` where the squares can neither overflow nor lose their precision below the
-    // normal range, libm's slower, guarded `hypot` elsewhere (2 % of example1-rich's time).
+    // normal range, libm's slower, guarded `hypot` elsewhere (2 % of example1-fine's time).
     let squares = a * a + b * b;
     let r = if (1e-280..1e280).contains(&squares) {
         squares.sqrt()
@@ -229,7 +229,7 @@ pub fn solve(qp: &Qp, guess: &ActiveSet) -> Result<(QpSolution, ActiveSet), QpEr
 /// same fixed variables and the same constraints active at its start (a second-order
 /// correction, whose QP differs only in its right-hand sides, or a re-solve with rows added):
 /// that solve starts from them instead of factoring `P` and adding its guess one constraint at
-/// a time (on example1-rich, 57 additions of `O(n²)` each for 8 further steps).
+/// a time (on example1-fine, 57 additions of `O(n²)` each for 8 further steps).
 #[derive(Debug, Clone)]
 pub struct Factorization {
     /// The free variables and `P` over them, which the factors belong to.
@@ -373,7 +373,7 @@ fn solve_portable(
         hi,
     };
     // Each constraint is held to a tolerance of its own size, never to that of another: one
-    // huge row value (a broken warm start of example1-rich: 8.6e14) would otherwise let a step
+    // huge row value (a broken warm start of example1-fine: 8.6e14) would otherwise let a step
     // leave a bound of −1 by thousands and still pass the check. A row's slack carries the
     // round-off of its product with x, which the bounds keep to their size.
     let bound_norm = problem
@@ -592,7 +592,7 @@ impl Factors {
         let (n, q) = (self.n, self.active.len());
         // By columns: each solved entry is taken out of those above it, down `R`'s contiguous
         // column. (By rows, each entry's sum strides across the columns and waits on one
-        // serial chain of additions: 13 % of this method's time on example1-rich.)
+        // serial chain of additions: 13 % of this method's time on example1-fine.)
         y[..q].copy_from_slice(&v[..q]);
         for k in (0..q).rev() {
             let column = &self.r[k * n..k * n + k + 1];

@@ -390,7 +390,7 @@ pub(super) fn bounds_coincide(lo: f64, hi: f64) -> bool {
 
 /// Whether every entry is finite. `0 · x` is zero for a finite `x` and NaN otherwise, and NaN
 /// survives a sum: four running sums of them vectorise, where a test with an early exit does
-/// not (it cost 4 % of the active-set method's time on example1-rich).
+/// not (it cost 4 % of the active-set method's time on example1-fine).
 #[inline(always)]
 pub(super) fn all_finite(v: &[f64]) -> bool {
     let mut sums = [0.0; 4];
@@ -410,7 +410,7 @@ const TRANSPOSE_TILE: usize = 8;
 
 /// The column-major copy of the row-major `m × n` matrix `a`, a tile of rows at a time: one
 /// column at a time over all rows read a cache line per entry (10 % of the active-set method's
-/// time on example1-rich).
+/// time on example1-fine).
 #[inline(always)]
 pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
     let mut out = vec![0.0; m * n];

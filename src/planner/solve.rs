@@ -23,8 +23,8 @@ pub struct PlanSettings {
     /// first, which starts at the last round's optimum). A warm start sits next to an optimum
     /// whose limits ride arcs of adjacent samples, where one correction often leaves a step just
     /// over a limit: 3 instead of 1 took 30 edits of example 1 from 995 to 801 iterations and of
-    /// example1-fine from 1973 to 1215, T at most 0.1 ms longer; in the refinement rounds (with
-    /// [`Self::warm_hessian_interval`]) it took example1-rich from 334 to 187 iterations, the
+    /// example1-quick from 1973 to 1215, T at most 0.1 ms longer; in the refinement rounds (with
+    /// [`Self::warm_hessian_interval`]) it took example1-fine from 334 to 187 iterations, the
     /// same T, and 4.3-4.9 s to 2.6-3.1 s (criterion, one thread). The first round of a cold
     /// solve keeps `sqp`'s (1): more there moved example 1 into its other local optimum
     /// (5.9548 s).
@@ -34,9 +34,9 @@ pub struct PlanSettings {
     /// damped-BFGS updates carry the curvature well between evaluations: 3 instead of 1 took
     /// the warm re-solve of example 1 (control point 5 moved 0.5 m) from 64.4 to 47.9 ms
     /// (criterion, one thread) and 26 to 23 iterations, the same T; over 30 edits of example 1
-    /// and of example1-fine the mean from 78 to 60 ms and 170 to 138 ms, T within 0.7 ms on
+    /// and of example1-quick the mean from 78 to 60 ms and 170 to 138 ms, T within 0.7 ms on
     /// example 1 but up to 0.3 % longer on 4 edits of the fine one (another local optimum).
-    /// The first round of a cold solve keeps `sqp`'s (1): at 3, example1-fine took 77
+    /// The first round of a cold solve keeps `sqp`'s (1): at 3, example1-quick took 77
     /// iterations instead of 43 and example3-free 360 instead of 180, to a worse route
     /// (6.3558 s instead of 6.2906 s).
     pub warm_hessian_interval: usize,
@@ -63,20 +63,20 @@ pub struct PlanSettings {
     pub coarse_motion_points: Option<usize>,
     /// Where a warm re-solve ends without a verified trajectory, solve cold too and keep the
     /// better. An edit can move the optimum far from the last one; over 36 warm edits of
-    /// example1-rich, 6 ended unverified or at a limit, and a cold solve of the same problem
+    /// example1-fine, 6 ended unverified or at a limit, and a cold solve of the same problem
     /// verified 4 of them.
     pub cold_fallback: bool,
     /// In a warm re-solve (and a continuation's full-size solve), the first grid gets samples
     /// so that each of the motion profile's knot spans holds at least this many. On graded
-    /// knots the end spans are narrower than the samples' spacing (example1-rich: Nm 28 on 65
+    /// knots the end spans are narrower than the samples' spacing (example1-fine: Nm 28 on 65
     /// samples), and a span without samples leaves its motion coefficients free to drive the
     /// limits far over between the samples (a torque 1282 times its limit): the refinement
-    /// rounds then crawl back for hundreds of iterations. 3 took 30 warm edits of example1-rich
+    /// rounds then crawl back for hundreds of iterations. 3 took 30 warm edits of example1-fine
     /// from a mean of 1.12 s (worst 4.5 s, 7010 iterations, 3 edits unverified or at the
     /// iteration limit) to 0.44 s (worst 1.4 s, 3157 iterations, every edit verified but the
     /// one pinned below the floor); 1, 2, 4 and 5 did less well. Example 1's edits are
-    /// unchanged, example1-fine's 1164 → 1190 iterations. Cold solves keep their uniform first
-    /// grid, whose gaps lead example1-rich to its better optimum.
+    /// unchanged, example1-quick's 1164 → 1190 iterations. Cold solves keep their uniform first
+    /// grid, whose gaps lead example1-fine to its better optimum.
     pub warm_samples_per_knot_span: usize,
 }
 
@@ -988,7 +988,7 @@ fn refine(grid: &mut Vec<f64>, failures: &[Failure], duration_s: f64) {
 
 /// The refinement round from which motion knots beside the failures join the grid. The first
 /// grids' gaps act as a relaxation that decides which optimum the solve reaches (knots in
-/// every grid moved example1-rich from 5.4396 s to 5.4619 s, and example3-shortest over its
+/// every grid moved example1-fine from 5.4396 s to 5.4619 s, and example3-shortest over its
 /// 12.96 s bound); from the fourth solve on, the optimum has settled and what fails is the
 /// corners below.
 const KNOT_SAMPLES_FROM_ROUND: usize = 3;

@@ -524,7 +524,7 @@ pub fn solve_from(
                 history.push(trial_objective);
                 // Back at a feasible point, a penalty raised during restoration only makes
                 // every step's small linearisation error cost more than its gain, and the
-                // region stalls (a warm re-solve of example1-fine took 178 iterations at
+                // region stalls (a warm re-solve of example1-quick took 178 iterations at
                 // μ = 10). Twice the multipliers' sum keeps the penalty exact.
                 let multiplier_sum: f64 = step.row_multipliers.iter().map(|(_, m)| m).sum();
                 penalty = penalty.min(settings.initial_penalty.max(2.0 * multiplier_sum));
@@ -876,7 +876,7 @@ fn solve_qp_dense(
     let guess = hint.map(|hint| local_guess(hint, kept, rows.values.len()));
     // Whether the elastic QP goes to the active-set method too: where the hard QP is
     // infeasible. Where the hard solve failed numerically the elastic one fails as well (21
-    // of 24 times on example1-rich, at several milliseconds each).
+    // of 24 times on example1-fine, at several milliseconds each).
     let mut elastic_active_set = false;
 
     if let Some(guess) = &guess {
