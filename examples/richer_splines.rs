@@ -1,6 +1,6 @@
 //! Developer tool: how close richer splines bring example 1 to its true minimum time (5.288 s).
 //!
-//! Solves `scenes/example1-fine.toml` as shipped, then the same scene with `NP` path control
+//! Solves `scenes/example1-quick.toml` as shipped, then the same scene with `NP` path control
 //! points, `NM` free motion control points on knots graded by `GRADING` and `SAMPLES` samples,
 //! started from the shipped solution: its path refitted by least squares to `NP` points and its
 //! motion profile resampled (Schoenberg) to `NM`. The resampled profile no longer holds the
@@ -69,7 +69,7 @@ fn main() {
         eprintln!("usage: richer_splines NP NM GRADING SAMPLES (for example 17 24 0.9 120)");
         std::process::exit(2);
     };
-    let scene = common::load_or_exit("scenes/example1-fine.toml");
+    let scene = common::load_or_exit("scenes/example1-quick.toml");
     let mut settings = scene.plan_settings().clone();
     settings.parallel = false;
     let problem = scene.problem().clone();
