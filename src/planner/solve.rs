@@ -35,7 +35,7 @@ pub struct PlanSettings {
     /// the warm re-solve of example 1 (control point 5 moved 0.5 m) from 64.4 to 47.9 ms
     /// (criterion, one thread) and 26 to 23 iterations, the same T; over 30 edits of example 1
     /// and of example1-quick the mean from 78 to 60 ms and 170 to 138 ms, T within 0.7 ms on
-    /// example 1 but up to 0.3 % longer on 4 edits of the fine one (another local optimum).
+    /// example 1 but up to 0.3 % longer on 4 edits of example1-quick (another local optimum).
     /// The first round of a cold solve keeps `sqp`'s (1): at 3, example1-quick took 77
     /// iterations instead of 43 and example3-free 360 instead of 180, to a worse route
     /// (6.3558 s instead of 6.2906 s).
