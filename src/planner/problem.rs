@@ -681,6 +681,11 @@ impl SegmentNlp<'_> {
         let mut hessian = vec![0.0; n * n];
         let step = 1e-6;
         let mut perturbed = segment.clone();
+        // One buffer for every sample's block: each entry it reads is assigned first (zeroing
+        // a fresh one per sample cost more than its products).
+        let mut local = [0.0; SLOTS * SLOTS];
+        let mut jacobian: Vec<[f64; JET_INPUTS]> = Vec::with_capacity(SLOTS);
+        let mut weighted: Vec<[f64; JET_INPUTS]> = Vec::with_capacity(SLOTS);
         for (sample, weights) in by_sample {
             let s = *self.grid.get(sample)?;
             let (slot_var, jets) = self.sample_jets(&segment, s);
@@ -704,18 +709,13 @@ impl SegmentNlp<'_> {
                 .filter_map(|(k, v)| v.map(|v| (k, v)))
                 .collect();
             let dim = active.len();
-            let mut local = [0.0; SLOTS * SLOTS];
             // Jᵀ (∇²_q L) J, in physical slot units.
-            let jacobian: Vec<[f64; JET_INPUTS]> = active
-                .iter()
-                .map(|&(k, _)| inputs.map(|q| q.d[k]))
-                .collect();
-            let weighted: Vec<[f64; JET_INPUTS]> = jacobian
-                .iter()
-                .map(|j| {
-                    std::array::from_fn(|b| (0..JET_INPUTS).map(|a| j[a] * jet_hessian[a][b]).sum())
-                })
-                .collect();
+            jacobian.clear();
+            jacobian.extend(active.iter().map(|&(k, _)| inputs.map(|q| q.d[k])));
+            weighted.clear();
+            weighted.extend(jacobian.iter().map(|j| -> [f64; JET_INPUTS] {
+                std::array::from_fn(|b| (0..JET_INPUTS).map(|a| j[a] * jet_hessian[a][b]).sum())
+            }));
             for r in 0..dim {
                 for c in 0..dim {
                     local[r * dim + c] = (0..JET_INPUTS)
