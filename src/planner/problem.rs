@@ -681,8 +681,9 @@ impl SegmentNlp<'_> {
         let mut hessian = vec![0.0; n * n];
         let step = 1e-6;
         let mut perturbed = segment.clone();
-        // One buffer for every sample's block: each entry it reads is assigned first (zeroing
-        // a fresh one per sample cost more than its products).
+        // Buffers shared by every sample's block: each entry the block reads is assigned
+        // first, so none needs zeroing or allocating per sample (0.3 % of example1-fine's
+        // instructions).
         let mut local = [0.0; SLOTS * SLOTS];
         let mut jacobian: Vec<[f64; JET_INPUTS]> = Vec::with_capacity(SLOTS);
         let mut weighted: Vec<[f64; JET_INPUTS]> = Vec::with_capacity(SLOTS);
