@@ -413,16 +413,22 @@ const TRANSPOSE_TILE: usize = 8;
 /// time on example1-fine).
 #[inline(always)]
 pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
-    let mut out = vec![0.0; m * n];
+    // Written into the spare capacity: zeroing a block that is overwritten whole cost a
+    // pass over it (1 % of example1-fine's instructions).
+    let mut out = Vec::with_capacity(m * n);
+    let entries = &mut out.spare_capacity_mut()[..m * n];
     for first in (0..m).step_by(TRANSPOSE_TILE) {
         let last = (first + TRANSPOSE_TILE).min(m);
         for j in 0..n {
-            let column = &mut out[j * m + first..j * m + last];
+            let column = &mut entries[j * m + first..j * m + last];
             for (i, o) in (first..last).zip(column) {
-                *o = a[i * n + j];
+                o.write(a[i * n + j]);
             }
         }
     }
+    // SAFETY: the tiles cover rows 0..m of every column 0..n, so each of the first m·n entries
+    // was written above (a short `a` panics on its index before this line).
+    unsafe { out.set_len(m * n) };
     out
 }
 

@@ -8,6 +8,8 @@
 //! only runs Horner's rule (about 110 instructions a call against 650 for the recursion, and
 //! the planner evaluates bases at every sample of every iterate).
 
+use std::sync::Arc;
+
 /// Degree of every spline in the planner (quintic: continuous snap, so continuous β̈ and γ̈).
 pub const DEGREE: usize = 5;
 /// Number of control points acting on one parameter value.
@@ -22,8 +24,11 @@ pub struct BSplineBasis {
     control_count: usize,
     knots: Vec<f64>,
     /// Per knot span, `taylor[span][k][l][j]`: the coefficient of `tˡ` in the k-th derivative of
-    /// the basis function of control point `first + j`, `t = u − knots[DEGREE + span]`.
-    taylor: Vec<SpanPolynomials>,
+    /// the basis function of control point `first + j`, `t = u − knots[DEGREE + span]`. Shared
+    /// between clones: it never changes, and a spline is cloned with each iterate the planner
+    /// unpacks (a 23-span profile's table is 33 KB: 0.8 % of example1-fine's instructions
+    /// went to copying it).
+    taylor: Arc<[SpanPolynomials]>,
 }
 
 /// Coefficients `[k][l][j]` of the derivatives of the basis polynomials on one span.
@@ -70,7 +75,7 @@ impl BSplineBasis {
         let mut basis = Self {
             control_count,
             knots,
-            taylor: Vec::new(),
+            taylor: Arc::from([]),
         };
         basis.taylor = (0..segments)
             .map(|segment| {
