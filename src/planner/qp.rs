@@ -414,7 +414,7 @@ const TRANSPOSE_TILE: usize = 8;
 #[inline(always)]
 pub(super) fn transpose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
     // Written into the spare capacity: zeroing a block that is overwritten whole cost a
-    // pass over it (1 % of example1-fine's instructions).
+    // pass over it (2.1 % of example1-fine's instructions under callgrind).
     let mut out = Vec::with_capacity(m * n);
     let entries = &mut out.spare_capacity_mut()[..m * n];
     for first in (0..m).step_by(TRANSPOSE_TILE) {
